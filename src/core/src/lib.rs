@@ -1,0 +1,26 @@
+//! neurosym-core: everything NeuroSyM needs that is not a neural network.
+//!
+//! # Layout
+//! - [`error`]: the crate's error type; every reader error names its file and line.
+//! - [`track`]: points, stamped points and per-agent tracks.
+//! - [`dataset`]: readers for the ETH/UCY text files and the JRDB `bytes-cafe` CSV, and the data root.
+//! - [`window`]: Social-GAN scene windows (`obs_len + pred_len` frames, agents present throughout).
+//! - [`resample`]: timestamped histories at any rate → the model's fixed step, with the short-history policy.
+//! - [`metrics`]: ADE/FDE, best-of-K under the `scene` and `agent` protocols, DE-STD and FDE-STD.
+//! - [`cv`]: the constant-velocity predictor (`cv`), deterministic and sampled.
+//! - [`rng`]: a small, seedable, checkpointable random number generator (same stream on every platform).
+//! - [`qtc`]: the Qualitative Trajectory Calculus, its conceptual neighbourhood and the alpha weights.
+//!
+//! No candle, no tokio, no zenoh: `cargo test -p neurosym-core` builds in seconds.
+
+pub mod cv;
+pub mod dataset;
+pub mod error;
+pub mod metrics;
+pub mod qtc;
+pub mod resample;
+pub mod rng;
+pub mod track;
+pub mod window;
+
+pub use error::{Error, Result};
