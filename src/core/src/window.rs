@@ -160,7 +160,7 @@ impl WindowSet {
 }
 
 /// numpy's `around(x, 4)`: multiply, round half to even, divide.
-fn round4(x: f64) -> f64 {
+pub fn round4(x: f64) -> f64 {
     (x * 1e4).round_ties_even() / 1e4
 }
 

@@ -1,0 +1,98 @@
+//! `Stats`: the reply of `neurosym/v1/stats/<zid>`: counters and latency summaries of one
+//! replica since it started. JSON-only.
+
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+use crate::forecast::ModelRef;
+use crate::message::{default_version, impl_message};
+
+/// Counters and latencies of one replica since start. JSON-only.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Stats {
+    /// Protocol version; 1.
+    #[serde(default = "default_version")]
+    pub version: u32,
+    /// The replica's zenoh id.
+    pub zid: String,
+    /// Seconds since the server started.
+    pub uptime_s: f64,
+    /// Predict requests answered, by outcome.
+    pub requests: OutcomeCounts,
+    /// Scenes waiting in the queue now.
+    pub queue_depth: u32,
+    /// Capacity of the queue.
+    pub queue_capacity: u32,
+    /// Forward passes run.
+    pub batches: u64,
+    /// Batch sizes seen: `[size, count]` pairs, ascending by size, sizes never seen left out.
+    pub batch_size_hist: Vec<(u32, u64)>,
+    /// End-to-end latency of answered requests (arrival to reply), microseconds.
+    pub latency_us: LatencySummary,
+    /// Time requests waited in the queue, microseconds.
+    pub queue_us: LatencySummary,
+    /// Time of the forward passes, microseconds (one value per batch).
+    pub inference_us: LatencySummary,
+    /// Models loaded now.
+    pub models: Vec<ModelRef>,
+}
+
+impl_message!(Stats, "stats", bincode: false);
+
+/// Number of predict requests per outcome: `ok` plus one counter per [`ErrorCode`].
+///
+/// [`ErrorCode`]: crate::ErrorCode
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(default)]
+pub struct OutcomeCounts {
+    /// Answered with a forecast.
+    pub ok: u64,
+    /// Answered `bad_request`.
+    pub bad_request: u64,
+    /// Answered `unknown_model`.
+    pub unknown_model: u64,
+    /// Answered `overloaded`.
+    pub overloaded: u64,
+    /// Answered `internal`.
+    pub internal: u64,
+    /// Answered `unsupported_version`.
+    pub unsupported_version: u64,
+    /// Answered `payload_too_large`.
+    pub payload_too_large: u64,
+    /// Answered `shutting_down`.
+    pub shutting_down: u64,
+}
+
+impl OutcomeCounts {
+    /// Sum of all counters.
+    pub fn total(&self) -> u64 {
+        self.ok
+            + self.bad_request
+            + self.unknown_model
+            + self.overloaded
+            + self.internal
+            + self.unsupported_version
+            + self.payload_too_large
+            + self.shutting_down
+    }
+}
+
+/// Quantiles of a latency distribution, in microseconds. All zero when `count` is 0.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default)]
+pub struct LatencySummary {
+    /// Median.
+    pub p50: u64,
+    /// 90th percentile.
+    pub p90: u64,
+    /// 99th percentile.
+    pub p99: u64,
+    /// 99.9th percentile.
+    pub p999: u64,
+    /// Largest value recorded.
+    pub max: u64,
+    /// Arithmetic mean.
+    pub mean: f64,
+    /// Number of values recorded.
+    pub count: u64,
+}
