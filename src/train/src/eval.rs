@@ -6,19 +6,25 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
-use neurosym_core::cv::ConstantVelocity;
+use std::path::Path;
+use std::sync::Arc;
+
 use neurosym_core::dataset::{EthUcyScene, Split, data_root};
-use neurosym_core::metrics::{Evaluation, MetricSummary, Protocol, window_errors};
-use neurosym_core::rng::Rng;
-use neurosym_core::window::{SceneWindow, WindowConfig, WindowSet};
+use neurosym_core::metrics::{MetricSummary, Protocol};
+use neurosym_core::window::{WindowConfig, WindowSet};
+use neurosym_nets::loader::load_predictor;
+use neurosym_nets::predictor::{CvPredictor, Predictor};
+
+use crate::evaluate::evaluate_windows;
 use serde::Serialize;
 
 /// Arguments of `neurosym-train eval`.
 #[derive(Debug, Args)]
 pub struct EvalArgs {
-    /// Model: `cv` (constant velocity; deterministic with --samples 1, sampled with more).
+    /// Model: `cv` (constant velocity; deterministic with --samples 1, sampled with more) or the path
+    /// of a model file (`.safetensors`: a NeuroSyM model file or a released SGAN checkpoint).
     #[arg(long, default_value = "cv")]
-    model: String,
+    pub model: String,
     /// Test scene, or `all` for the five leave-one-out scenes and their average.
     #[arg(long, default_value = "all")]
     dataset: String,
@@ -54,7 +60,7 @@ pub enum Format {
 /// The JSON report.
 #[derive(Debug, Serialize)]
 struct Report {
-    model: String,
+    pub model: String,
     protocol: Protocol,
     obs_len: usize,
     pred_len: usize,
@@ -73,61 +79,18 @@ struct Average {
     fde_std: f64,
 }
 
-/// A model that the evaluator can run on windows.
-enum EvalModel {
-    Cv(ConstantVelocity),
-}
-
-impl EvalModel {
-    fn parse(spec: &str) -> Result<Self> {
-        match spec {
-            "cv" => Ok(Self::Cv(ConstantVelocity::default())),
-            other => anyhow::bail!("unknown model {other:?}: expected `cv`"),
-        }
+/// The model of `--model`: `cv`, or a model file (NeuroSyM manifest, or a released SGAN checkpoint).
+fn load_model(spec: &str, pred_len: usize) -> Result<Arc<dyn Predictor>> {
+    if spec == "cv" {
+        return Ok(Arc::new(CvPredictor::new(0.4, 8, pred_len)));
     }
-
-    /// K futures for one window, sample-major then time-major.
-    fn predict(
-        &self,
-        w: &SceneWindow,
-        cfg: &WindowConfig,
-        k: usize,
-        rng: &mut Rng,
-    ) -> Vec<[f64; 2]> {
-        match self {
-            Self::Cv(cv) => cv.predict(
-                w.head(cfg.obs_len),
-                cfg.obs_len,
-                w.num_agents(),
-                cfg.pred_len,
-                k,
-                rng,
-            ),
-        }
-    }
-}
-
-/// Evaluates one scene's test split.
-fn eval_scene(model: &EvalModel, set: &WindowSet, args: &EvalArgs, rng: &mut Rng) -> MetricSummary {
-    let cfg = set.config;
-    let k = args.samples as usize;
-    let mut ev = Evaluation::new(args.protocol, cfg.pred_len);
-    for w in &set.windows {
-        let samples = model.predict(w, &cfg, k, rng);
-        ev.add(&window_errors(
-            &samples,
-            w.tail(cfg.obs_len),
-            k,
-            cfg.pred_len,
-            w.num_agents(),
-        ));
-    }
-    ev.summary()
+    let path = Path::new(spec);
+    load_predictor(path).with_context(|| format!("loading model file {}", path.display()))
 }
 
 /// Runs the evaluation and prints the report.
 pub fn run(args: &EvalArgs) -> Result<()> {
-    let model = EvalModel::parse(&args.model)?;
+    let model = load_model(&args.model, args.pred_len as usize)?;
     let scenes: Vec<EthUcyScene> = if args.dataset == "all" {
         EthUcyScene::ALL.to_vec()
     } else {
@@ -139,12 +102,17 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     for scene in &scenes {
         let set = WindowSet::eth_ucy(&root, *scene, Split::Test, cfg)
             .with_context(|| format!("loading the {scene} test split from {}", root.display()))?;
-        // One RNG stream per scene: a scene's numbers do not depend on which others are evaluated.
-        let mut rng = Rng::with_stream(args.seed, *scene as u64);
-        results.insert(
-            scene.name().to_string(),
-            eval_scene(&model, &set, args, &mut rng),
-        );
+        // One seed stream per scene: a scene's numbers do not depend on which others are evaluated.
+        let summary = evaluate_windows(
+            model.as_ref(),
+            &set.windows,
+            &cfg,
+            args.samples as usize,
+            args.protocol,
+            args.seed,
+            *scene as u64,
+        )?;
+        results.insert(scene.name().to_string(), summary);
     }
     let average = (scenes.len() > 1).then(|| {
         let n = results.len() as f64;

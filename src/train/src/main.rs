@@ -3,8 +3,7 @@
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-
-mod eval;
+use neurosym_train::{eval, qtc_stats, trainer};
 
 /// NeuroSyM trainer and evaluator.
 #[derive(Debug, Parser)]
@@ -18,12 +17,21 @@ struct Cli {
 enum Command {
     /// Evaluate a model (`cv` or a model file) on the ETH/UCY leave-one-out test splits.
     Eval(eval::EvalArgs),
+    /// Train an SGAN-family model (sgan, neurosym-sgan, neurosym-sgan-const) into a model file.
+    Train(Box<trainer::TrainArgs>),
+    /// Measure the QTC state distribution per threshold on ETH/UCY (share of states with a `0`, alpha).
+    QtcStats(qtc_stats::QtcStatsArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Eval(args) => eval::run(&args),
+        Command::QtcStats(args) => qtc_stats::run(&args),
+        Command::Train(args) => trainer::train(&args).and_then(|outcome| {
+            println!("{}", serde_json::to_string_pretty(&outcome)?);
+            Ok(())
+        }),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

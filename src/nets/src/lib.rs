@@ -1,0 +1,25 @@
+//! neurosym-nets: the neural trajectory predictors of NeuroSyM, in candle.
+//!
+//! # Layout
+//! - [`error`]: the crate's error type ([`Error`], [`Result`]).
+//! - [`sgan`]: Social GAN (SGAN-20V-20, SGAN-20VP-20) and NeuroSyM-SGAN: generator, discriminator,
+//!   pooling layers, scene index and losses. Tensor names follow the PyTorch originals, so the released
+//!   SGAN checkpoints (converted to safetensors) load directly.
+//! - [`predictor`]: the [`predictor::Predictor`] trait (what the evaluator and the server call), the `cv` predictor.
+//! - [`sgan_predictor`]: the SGAN family as a predictor (batched, seeded), and the NeuroSyM pair weights.
+//! - [`model_file`]: model files (`.safetensors` + JSON manifest), atomic writes, typed load errors.
+//! - [`loader`]: any model file → a predictor, with the warm-up check.
+//! - [`optim`]: Adam with a checkpointable state and global-norm clipping.
+//!
+//! Models take tensors in and give tensors out (f32, time-major `(T, agents, 2)`); data windows and random
+//! numbers live in `neurosym-core`.
+
+pub mod error;
+pub mod loader;
+pub mod model_file;
+pub mod optim;
+pub mod predictor;
+pub mod sgan;
+pub mod sgan_predictor;
+
+pub use error::{Error, Result};

@@ -1,0 +1,369 @@
+//! The SGAN family as a [`Predictor`]: SGAN, NeuroSyM-SGAN and its constant-alpha ablation, loaded
+//! from a model file (or a released SGAN checkpoint) and run batched.
+//!
+//! One call packs every job's agents into one batch: the encoder and the pooling run once over all
+//! scenes; the decoder runs once over all samples of all jobs (rows: job-major, then sample, then
+//! agent). Each job's noise comes from `Rng::new(seed)`, one `noise_dim` vector per sample drawn in
+//! sample order (global noise: shared by the scene's agents), so a forecast is reproducible and does
+//! not depend on what it was batched with. The NeuroSyM weights are made by [`PairWeighting`], the
+//! same code the trainer uses.
+
+use std::collections::HashMap;
+
+use candle_core::{DType, Device, Tensor};
+use candle_nn::VarBuilder;
+use neurosym_core::qtc::{QtcConfig, SceneLabeller};
+use neurosym_core::rng::Rng;
+use neurosym_core::track::Point;
+
+use crate::model_file::{AlphaMode, Manifest, ModelFileError, QtcSettings};
+use crate::predictor::{Architecture, ModelSpec, PredictJob, Prediction, Predictor, check_job};
+use crate::sgan::{Generator, Pooling, SceneIndex, SganConfig};
+use crate::{Error, Result};
+
+/// Turns observed positions into the `(P·P, obs_len)` pair weights of NeuroSyM pooling (spec §5.1).
+#[derive(Debug, Clone)]
+pub struct PairWeighting {
+    config: QtcConfig,
+    labeller: SceneLabeller,
+    mode: AlphaMode,
+    constant: f32,
+}
+
+impl PairWeighting {
+    /// Weighting for the given settings; [`AlphaMode::Constant`] needs `alpha_constant`.
+    pub fn new(settings: &QtcSettings) -> Result<Self> {
+        let labeller =
+            SceneLabeller::new(&settings.config).map_err(|e| Error::Config(e.to_string()))?;
+        let constant = match settings.alpha_mode {
+            AlphaMode::Cnd => 0.0,
+            AlphaMode::None => 1.0,
+            AlphaMode::Constant => settings
+                .alpha_constant
+                .filter(|c| c.is_finite() && *c >= 0.0)
+                .ok_or_else(|| {
+                    Error::Config("alpha_mode constant needs a finite alpha_constant >= 0".into())
+                })?,
+        };
+        Ok(Self {
+            config: settings.config,
+            labeller,
+            mode: settings.alpha_mode,
+            constant,
+        })
+    }
+
+    /// The QTC configuration behind the weights.
+    pub fn qtc(&self) -> &QtcConfig {
+        &self.config
+    }
+
+    /// How weights are made from the states.
+    pub fn mode(&self) -> AlphaMode {
+        self.mode
+    }
+
+    /// Appends the weights of one scene (`positions` time-major, `obs_len * p` points) to `out`:
+    /// row `i·P + j`, column t. `cnd`: alpha of the QTC state of step t−1 → t (0 at t = 0, 1 for
+    /// self); `constant` / `none`: self 1, others 0 at t = 0 and the constant (1 for `none`) after.
+    pub fn append(
+        &self,
+        positions: &[Point],
+        p: usize,
+        obs_len: usize,
+        out: &mut Vec<f32>,
+    ) -> Result<()> {
+        let start = out.len();
+        out.resize(start + p * p * obs_len, 0.0);
+        let w = &mut out[start..];
+        match self.mode {
+            AlphaMode::Cnd => self
+                .labeller
+                .weights_into(positions, None, p, obs_len, w)
+                .map_err(|e| Error::Input(e.to_string()))?,
+            AlphaMode::Constant | AlphaMode::None => {
+                for i in 0..p {
+                    for j in 0..p {
+                        let row = &mut w[(i * p + j) * obs_len..(i * p + j + 1) * obs_len];
+                        if i == j {
+                            row.fill(1.0);
+                        } else {
+                            row.fill(self.constant);
+                            row[0] = 0.0;
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// SGAN / NeuroSyM-SGAN generator ready to serve.
+#[derive(Debug)]
+pub struct SganPredictor {
+    spec: ModelSpec,
+    generator: Generator,
+    weighting: Option<PairWeighting>,
+    device: Device,
+}
+
+impl SganPredictor {
+    /// Builds the predictor from a configuration and generator tensors (PyTorch names).
+    pub fn from_tensors(
+        spec: ModelSpec,
+        cfg: &SganConfig,
+        qtc: Option<&QtcSettings>,
+        tensors: HashMap<String, Tensor>,
+    ) -> std::result::Result<Self, ModelFileError> {
+        let device = Device::Cpu;
+        let incompatible = |e: Error| ModelFileError::Incompatible(e.to_string());
+        let neurosym = cfg.pooling == Pooling::NeuroSym;
+        let weighting = match (neurosym, qtc) {
+            (true, Some(q)) => Some(PairWeighting::new(q).map_err(incompatible)?),
+            (true, None) => {
+                return Err(ModelFileError::Incompatible(
+                    "NeuroSyM pooling without QTC settings".into(),
+                ));
+            }
+            (false, _) => None,
+        };
+        let vb = VarBuilder::from_tensors(tensors, DType::F32, &device);
+        let generator = Generator::new(cfg, vb).map_err(incompatible)?;
+        Ok(Self {
+            spec,
+            generator,
+            weighting,
+            device,
+        })
+    }
+
+    /// Builds the predictor from a parsed model file of the SGAN family.
+    pub fn from_manifest(
+        name: &str,
+        manifest: &Manifest,
+        tensors: HashMap<String, Tensor>,
+    ) -> std::result::Result<Self, ModelFileError> {
+        let cfg: SganConfig = serde_json::from_value(manifest.config.clone())
+            .map_err(|e| ModelFileError::BadManifest(format!("config: {e}")))?;
+        let expected_pooling = match manifest.architecture {
+            Architecture::Sgan => None,
+            Architecture::NeurosymSgan | Architecture::NeurosymSganConst => Some(Pooling::NeuroSym),
+            other => {
+                return Err(ModelFileError::Incompatible(format!(
+                    "{other} is not an SGAN-family model"
+                )));
+            }
+        };
+        if let Some(p) = expected_pooling {
+            if cfg.pooling != p {
+                return Err(ModelFileError::Incompatible(format!(
+                    "architecture {} needs NeuroSyM pooling, config has {:?}",
+                    manifest.architecture, cfg.pooling
+                )));
+            }
+        } else if cfg.pooling == Pooling::NeuroSym {
+            return Err(ModelFileError::Incompatible(
+                "architecture sgan with NeuroSyM pooling".into(),
+            ));
+        }
+        if cfg.obs_len != manifest.obs_len || cfg.pred_len != manifest.pred_len {
+            return Err(ModelFileError::Incompatible(format!(
+                "manifest obs/pred {}/{} disagree with config {}/{}",
+                manifest.obs_len, manifest.pred_len, cfg.obs_len, cfg.pred_len
+            )));
+        }
+        let spec = ModelSpec {
+            name: name.to_string(),
+            version: manifest.version.clone(),
+            architecture: manifest.architecture,
+            obs_len: cfg.obs_len,
+            pred_len: cfg.pred_len,
+            max_horizon: cfg.pred_len,
+            time_step: manifest.time_step,
+            qtc: manifest.qtc.map(|q| q.config),
+            uses_static_objects: false,
+        };
+        Self::from_tensors(spec, &cfg, manifest.qtc.as_ref(), tensors)
+    }
+
+    /// Builds the predictor from a released SGAN checkpoint converted to safetensors (metadata
+    /// `args` holds the original training arguments).
+    pub fn from_released(
+        name: &str,
+        metadata: &HashMap<String, String>,
+        tensors: HashMap<String, Tensor>,
+    ) -> std::result::Result<Self, ModelFileError> {
+        let args: serde_json::Value = metadata
+            .get("args")
+            .ok_or(ModelFileError::MissingManifest)
+            .and_then(|a| {
+                serde_json::from_str(a)
+                    .map_err(|e| ModelFileError::BadManifest(format!("args: {e}")))
+            })?;
+        let cfg = SganConfig::from_sgan_args(&args)
+            .map_err(|e| ModelFileError::Incompatible(e.to_string()))?;
+        let spec = ModelSpec {
+            name: name.to_string(),
+            version: metadata
+                .get("variant")
+                .cloned()
+                .unwrap_or_else(|| "released".into()),
+            architecture: Architecture::Sgan,
+            obs_len: cfg.obs_len,
+            pred_len: cfg.pred_len,
+            max_horizon: cfg.pred_len,
+            time_step: 0.4,
+            qtc: None,
+            uses_static_objects: false,
+        };
+        Self::from_tensors(spec, &cfg, None, tensors)
+    }
+
+    /// The generator.
+    pub fn generator(&self) -> &Generator {
+        &self.generator
+    }
+
+    /// The pair weighting of NeuroSyM models.
+    pub fn weighting(&self) -> Option<&PairWeighting> {
+        self.weighting.as_ref()
+    }
+}
+
+/// Per-step displacements of a time-major scene, in f64 (0 at t = 0), as the SGAN loader makes them.
+fn displacements(positions: &[Point], p: usize, obs_len: usize) -> Vec<Point> {
+    let mut rel = vec![[0.0; 2]; positions.len()];
+    for t in 1..obs_len {
+        for a in 0..p {
+            let (prev, now) = (positions[(t - 1) * p + a], positions[t * p + a]);
+            rel[t * p + a] = [now[0] - prev[0], now[1] - prev[1]];
+        }
+    }
+    rel
+}
+
+impl Predictor for SganPredictor {
+    fn spec(&self) -> &ModelSpec {
+        &self.spec
+    }
+
+    fn predict_batch(&self, jobs: &[PredictJob<'_>]) -> Result<Vec<Prediction>> {
+        for job in jobs {
+            check_job(&self.spec, job)?;
+        }
+        let cfg = self.generator.config();
+        let obs_len = cfg.obs_len;
+        // Jobs with agents, in order; empty scenes get empty predictions.
+        let live: Vec<usize> = (0..jobs.len())
+            .filter(|&i| jobs[i].scene.num_agents > 0)
+            .collect();
+        let mut out: Vec<Prediction> = jobs
+            .iter()
+            .map(|j| Prediction {
+                samples: j.options.samples,
+                horizon: j.options.horizon,
+                ..Prediction::default()
+            })
+            .collect();
+        if live.is_empty() {
+            return Ok(out);
+        }
+        let sizes: Vec<usize> = live.iter().map(|&i| jobs[i].scene.num_agents).collect();
+        let n: usize = sizes.iter().sum();
+        // Time-major (obs_len, n, 2) buffers over all live scenes.
+        let mut abs = vec![0f32; obs_len * n * 2];
+        let mut rel = vec![0f32; obs_len * n * 2];
+        let mut weights = Vec::new();
+        let mut offset = 0;
+        for (&i, &p) in live.iter().zip(&sizes) {
+            let s = jobs[i].scene;
+            let r = displacements(&s.positions, p, obs_len);
+            for t in 0..obs_len {
+                for a in 0..p {
+                    let at = (t * n + offset + a) * 2;
+                    let (q, d) = (s.positions[t * p + a], r[t * p + a]);
+                    abs[at] = q[0] as f32;
+                    abs[at + 1] = q[1] as f32;
+                    rel[at] = d[0] as f32;
+                    rel[at + 1] = d[1] as f32;
+                }
+            }
+            if let Some(w) = &self.weighting {
+                w.append(&s.positions, p, obs_len, &mut weights)?;
+            }
+            offset += p;
+        }
+        let dev = &self.device;
+        let obs_traj = Tensor::from_vec(abs, (obs_len, n, 2), dev)?;
+        let obs_rel = Tensor::from_vec(rel, (obs_len, n, 2), dev)?;
+        let scenes = SceneIndex::from_sizes(&sizes, dev)?;
+        let weights = match &self.weighting {
+            Some(_) => {
+                let rows = weights.len() / obs_len;
+                Some(Tensor::from_vec(weights, (rows, obs_len), dev)?)
+            }
+            None => None,
+        };
+        // (obs_len, n, 2) -> (n, h_enc) -> (n, ctx)
+        let final_h = self.generator.encode(&obs_rel)?;
+        let ctx = self
+            .generator
+            .context(&final_h, &obs_traj, &scenes, weights.as_ref())?;
+        // Decoder rows: job, sample, agent. Noise: one vector per job and sample (global mix).
+        let noise_dim = cfg.noise_dim;
+        let mut row_agent = Vec::new();
+        let mut noise = Vec::new();
+        let mut offset = 0u32;
+        for (&i, &p) in live.iter().zip(&sizes) {
+            let o = jobs[i].options;
+            let mut rng = Rng::new(o.seed);
+            let mut z = vec![0f32; noise_dim];
+            for _ in 0..o.samples {
+                rng.fill_normal_f32(&mut z);
+                for a in 0..p as u32 {
+                    row_agent.push(offset + a);
+                    noise.extend_from_slice(&z);
+                }
+            }
+            offset += p as u32;
+        }
+        let m = row_agent.len();
+        let idx = Tensor::from_vec(row_agent, m, dev)?;
+        let z = Tensor::from_vec(noise, (m, noise_dim), dev)?;
+        // (m, ctx) ++ (m, noise) -> (m, h_dec)
+        let h0 = Tensor::cat(&[&ctx.index_select(&idx, 0)?, &z], 1)?;
+        let last_rel = obs_rel.get(obs_len - 1)?.index_select(&idx, 0)?;
+        // (m, h_dec), (m, 2) -> (pred_len, m, 2)
+        let pred_rel = self.generator.decode_rows(&h0, &last_rel)?;
+        let pred_rel: Vec<f32> = pred_rel.flatten_all()?.to_vec1()?;
+        let pred_len = cfg.pred_len;
+        // Accumulate displacements from the last observed position, in f64.
+        let mut row = 0;
+        for (&i, &p) in live.iter().zip(&sizes) {
+            let (s, o) = (jobs[i].scene, jobs[i].options);
+            let mut positions = vec![[0.0; 2]; o.samples * o.horizon * p];
+            for k in 0..o.samples {
+                for a in 0..p {
+                    let mut pos = s.positions[(obs_len - 1) * p + a];
+                    for t in 0..o.horizon.min(pred_len) {
+                        let at = (t * m + row) * 2;
+                        pos = [
+                            pos[0] + pred_rel[at] as f64,
+                            pos[1] + pred_rel[at + 1] as f64,
+                        ];
+                        positions[(k * o.horizon + t) * p + a] = pos;
+                    }
+                    row += 1;
+                }
+            }
+            out[i] = Prediction {
+                samples: o.samples,
+                horizon: o.horizon,
+                num_agents: p,
+                positions,
+            };
+        }
+        Ok(out)
+    }
+}

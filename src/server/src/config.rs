@@ -1,0 +1,371 @@
+//! `ServeConfig`: every service setting, read from a TOML file (overridden by CLI flags or
+//! `NEUROSYM_*` environment variables through [`ServeArgs`](crate::serve_args::ServeArgs)).
+//!
+//! Precedence, lowest first: built-in defaults, the TOML file (`--serve-config`), environment
+//! variables, flags. `deploy/server.example.toml` lists every key with its default.
+
+use std::path::{Path, PathBuf};
+
+use neurosym_core::resample::{ResamplePolicy, ShortHistory};
+use serde::{Deserialize, Serialize};
+
+/// The service configuration. Every field has a default, so an empty TOML file is valid.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ServeConfig {
+    /// Folder of `*.safetensors` model files, watched for changes (relative to the cwd).
+    pub models_dir: PathBuf,
+    /// How often the models folder is scanned, milliseconds.
+    pub poll_interval_ms: u64,
+    /// Model that the `default` key serves when its file (`<default_model>.safetensors`) is
+    /// loaded; otherwise `default` serves `cv`.
+    pub default_model: String,
+    /// Inference worker threads (each runs one batch at a time).
+    pub workers: usize,
+    /// Requests that may wait for a worker; past it, requests are answered `overloaded`.
+    pub queue_capacity: usize,
+    /// Most requests run in one forward pass.
+    pub max_batch: usize,
+    /// How long a worker waits for more requests of the same model before running a batch
+    /// that is not full, microseconds. 0: batch only what is already queued.
+    pub max_batch_wait_us: u64,
+    /// Samples K per agent when the request does not say.
+    pub default_samples: u32,
+    /// Request limits.
+    pub limits: Limits,
+    /// How histories are resampled to a model's step.
+    pub resample: ResampleConfig,
+    /// The built-in constant-velocity model `cv`.
+    pub cv: CvConfig,
+}
+
+impl Default for ServeConfig {
+    fn default() -> Self {
+        Self {
+            models_dir: PathBuf::from("models"),
+            poll_interval_ms: 1000,
+            default_model: "default".into(),
+            workers: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            queue_capacity: 256,
+            max_batch: 32,
+            max_batch_wait_us: 0,
+            default_samples: 20,
+            limits: Limits::default(),
+            resample: ResampleConfig::default(),
+            cv: CvConfig::default(),
+        }
+    }
+}
+
+/// Limits on one request. Each is named in the `bad_request` message when exceeded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Limits {
+    /// Largest payload, bytes; larger ones get `payload_too_large` before decoding.
+    pub max_payload_bytes: usize,
+    /// Most agents in one snapshot.
+    pub max_agents: usize,
+    /// Most history points of one agent.
+    pub max_history_points: usize,
+    /// Most static objects in one snapshot.
+    pub max_static_objects: usize,
+    /// Most samples K per agent.
+    pub max_samples: u32,
+    /// Longest horizon in steps (a model may serve less).
+    pub max_horizon_steps: u32,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Self {
+            max_payload_bytes: neurosym_proto::DEFAULT_MAX_PAYLOAD_BYTES,
+            max_agents: 256,
+            max_history_points: 1024,
+            max_static_objects: 256,
+            max_samples: 100,
+            max_horizon_steps: 64,
+        }
+    }
+}
+
+/// Resampling tolerances and the short-history policy (see `neurosym_core::resample`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ResampleConfig {
+    /// How old the newest point of a history may be at the snapshot stamp, seconds; the gap is
+    /// extrapolated at constant velocity. Older is `bad_request`.
+    pub max_staleness: f64,
+    /// How far a point may lie after the stamp (clock skew), seconds. Later is `bad_request`.
+    pub future_tolerance: f64,
+    /// How a history shorter than the model's window is extended: `constant_velocity`
+    /// (backwards at the oldest velocity) or `replicate` (repeat the oldest point).
+    pub short_history: ShortHistory,
+}
+
+impl Default for ResampleConfig {
+    fn default() -> Self {
+        let p = ResamplePolicy::default();
+        Self {
+            max_staleness: p.max_staleness,
+            future_tolerance: p.future_tolerance,
+            short_history: p.short_history,
+        }
+    }
+}
+
+impl ResampleConfig {
+    /// The core resampling policy.
+    pub fn policy(&self) -> ResamplePolicy {
+        ResamplePolicy {
+            max_staleness: self.max_staleness,
+            future_tolerance: self.future_tolerance,
+            short_history: self.short_history,
+        }
+    }
+}
+
+/// The built-in constant-velocity model.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CvConfig {
+    /// Seconds per step.
+    pub time_step: f64,
+    /// Observed frames (only the last two move the forecast; more make the resampler check them).
+    pub obs_len: usize,
+    /// Default and longest horizon, steps.
+    pub horizon: usize,
+}
+
+impl Default for CvConfig {
+    fn default() -> Self {
+        Self {
+            time_step: 0.4,
+            obs_len: 8,
+            horizon: 12,
+        }
+    }
+}
+
+/// A configuration that cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// The file could not be read.
+    #[error("cannot read {}: {source}", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The reason.
+        source: std::io::Error,
+    },
+    /// The file is not valid TOML for [`ServeConfig`].
+    #[error("{}: {source}", path.display())]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// The reason, with line and column.
+        source: Box<toml::de::Error>,
+    },
+    /// A value is out of its domain.
+    #[error("invalid setting {key} = {value}: {reason}")]
+    Invalid {
+        /// The setting.
+        key: &'static str,
+        /// Its value.
+        value: String,
+        /// What it must be.
+        reason: &'static str,
+    },
+}
+
+impl ServeConfig {
+    /// Reads a TOML file; missing keys take their defaults, unknown keys are refused.
+    pub fn from_toml_file(path: &Path) -> Result<Self, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        toml::from_str(&text).map_err(|source| ConfigError::Parse {
+            path: path.to_path_buf(),
+            source: Box::new(source),
+        })
+    }
+
+    /// The poll interval as a duration.
+    pub fn poll_interval(&self) -> std::time::Duration {
+        std::time::Duration::from_millis(self.poll_interval_ms)
+    }
+
+    /// The batch wait as a duration.
+    pub fn max_batch_wait(&self) -> std::time::Duration {
+        std::time::Duration::from_micros(self.max_batch_wait_us)
+    }
+
+    /// Checks every value's domain.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        fn check(
+            ok: bool,
+            key: &'static str,
+            value: impl ToString,
+            reason: &'static str,
+        ) -> Result<(), ConfigError> {
+            if ok {
+                Ok(())
+            } else {
+                Err(ConfigError::Invalid {
+                    key,
+                    value: value.to_string(),
+                    reason,
+                })
+            }
+        }
+        let l = &self.limits;
+        let r = &self.resample;
+        check(
+            self.poll_interval_ms >= 1,
+            "poll_interval_ms",
+            self.poll_interval_ms,
+            "must be at least 1",
+        )?;
+        check(
+            neurosym_proto::keys::valid_model_name(&self.default_model),
+            "default_model",
+            &self.default_model,
+            "must be a model name (one key chunk without / * $ ? #)",
+        )?;
+        check(
+            self.workers >= 1,
+            "workers",
+            self.workers,
+            "must be at least 1",
+        )?;
+        check(
+            self.queue_capacity >= 1,
+            "queue_capacity",
+            self.queue_capacity,
+            "must be at least 1",
+        )?;
+        check(
+            self.max_batch >= 1,
+            "max_batch",
+            self.max_batch,
+            "must be at least 1",
+        )?;
+        check(
+            self.default_samples >= 1,
+            "default_samples",
+            self.default_samples,
+            "must be at least 1",
+        )?;
+        check(
+            self.default_samples <= l.max_samples,
+            "default_samples",
+            self.default_samples,
+            "must not exceed limits.max_samples",
+        )?;
+        check(
+            l.max_payload_bytes >= 1,
+            "limits.max_payload_bytes",
+            l.max_payload_bytes,
+            "must be at least 1",
+        )?;
+        check(
+            l.max_agents >= 1,
+            "limits.max_agents",
+            l.max_agents,
+            "must be at least 1",
+        )?;
+        check(
+            l.max_history_points >= 1,
+            "limits.max_history_points",
+            l.max_history_points,
+            "must be at least 1",
+        )?;
+        check(
+            l.max_samples >= 1,
+            "limits.max_samples",
+            l.max_samples,
+            "must be at least 1",
+        )?;
+        check(
+            l.max_horizon_steps >= 1,
+            "limits.max_horizon_steps",
+            l.max_horizon_steps,
+            "must be at least 1",
+        )?;
+        check(
+            r.max_staleness.is_finite() && r.max_staleness >= 0.0,
+            "resample.max_staleness",
+            r.max_staleness,
+            "must be a finite number >= 0",
+        )?;
+        check(
+            r.future_tolerance.is_finite() && r.future_tolerance >= 0.0,
+            "resample.future_tolerance",
+            r.future_tolerance,
+            "must be a finite number >= 0",
+        )?;
+        check(
+            self.cv.time_step.is_finite() && self.cv.time_step > 0.0,
+            "cv.time_step",
+            self.cv.time_step,
+            "must be a finite number > 0",
+        )?;
+        check(
+            self.cv.obs_len >= 2,
+            "cv.obs_len",
+            self.cv.obs_len,
+            "must be at least 2",
+        )?;
+        check(
+            self.cv.horizon >= 1,
+            "cv.horizon",
+            self.cv.horizon,
+            "must be at least 1",
+        )?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn empty_toml_is_the_default() -> Result<(), Box<dyn std::error::Error>> {
+        let cfg: ServeConfig = toml::from_str("")?;
+        assert_eq!(cfg, ServeConfig::default());
+        cfg.validate()?;
+        Ok(())
+    }
+
+    #[test]
+    fn partial_tables_keep_other_defaults() -> Result<(), Box<dyn std::error::Error>> {
+        let cfg: ServeConfig = toml::from_str(
+            "workers = 3\n[limits]\nmax_agents = 10\n[resample]\nshort_history = \"replicate\"\n",
+        )?;
+        assert_eq!((cfg.workers, cfg.limits.max_agents), (3, 10));
+        assert_eq!(cfg.limits.max_samples, Limits::default().max_samples);
+        assert_eq!(cfg.resample.short_history, ShortHistory::Replicate);
+        cfg.validate()?;
+        Ok(())
+    }
+
+    #[test]
+    fn unknown_keys_and_bad_values_are_refused() {
+        assert!(toml::from_str::<ServeConfig>("wokers = 3").is_err());
+        let cfg = ServeConfig {
+            queue_capacity: 0,
+            ..ServeConfig::default()
+        };
+        let err = cfg.validate().expect_err("zero capacity");
+        assert!(err.to_string().contains("queue_capacity"), "{err}");
+    }
+
+    #[test]
+    fn example_file_parses() -> Result<(), Box<dyn std::error::Error>> {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../deploy/server.example.toml");
+        let cfg = ServeConfig::from_toml_file(&path)?;
+        cfg.validate()?;
+        Ok(())
+    }
+}

@@ -1,0 +1,62 @@
+//! `neurosym-server`: the NeuroSyM forecast service over Zenoh.
+//!
+//! A planner sends a scene [`Snapshot`](neurosym_proto::Snapshot) as a zenoh query on
+//! `neurosym/v1/predict/<model>`; the service answers exactly once, with a
+//! [`Forecast`](neurosym_proto::Forecast) or an [`ErrorReply`](neurosym_proto::ErrorReply)
+//! (`docs/protocol.md` describes the behaviour a client sees). Library entry point: [`run`],
+//! which takes the whole [`ServeConfig`], a `zenoh::Config` and a shutdown future (mini-redis
+//! style: `main` passes [`shutdown_signal`], tests a oneshot).
+//!
+//! # Layout
+//!
+//! - [`config`]: [`ServeConfig`], every setting, from a TOML file.
+//! - [`serve_args`]: [`ServeArgs`], the flags / `NEUROSYM_*` variables that override it.
+//! - [`zenoh_args`]: [`ZenohArgs`], zenoh's example flags, into a `zenoh::Config`.
+//! - [`service`]: [`run`]: session, queryables, liveliness token, orderly shutdown.
+//! - [`queue`]: [`BatchQueue`], bounded, non-blocking push, batch takes.
+//! - [`worker`]: inference threads: batch per model, one forward, reply.
+//! - [`prepare`]: snapshot → model input (decode, validate, resample, warnings).
+//! - [`forecast`]: model output → [`Forecast`](neurosym_proto::Forecast).
+//! - [`interaction`]: the pairwise QTC block of `include_interactions`.
+//! - [`reply`]: [`Responder`](reply::Responder) (exactly one reply per query) and the one
+//!   mapping from [`ServeError`] to an `ErrorReply`.
+//! - [`error`]: [`ServeError`], every failure as a typed variant.
+//! - [`registry`]: [`ModelRegistry`], the served models behind an `ArcSwap`.
+//! - [`watcher`]: [`Watcher`], the models-folder poller (hot reload).
+//! - [`stats`]: [`ServerStats`], counters and HDR latency histograms.
+//! - [`shutdown`]: [`shutdown_signal`] and the [`Shutdown`](shutdown::Shutdown) listener.
+//!
+//! # Threads
+//!
+//! Zenoh's threads run the callbacks, which only check and queue; `workers` dedicated OS threads
+//! run every decode and forward (no candle call ever runs on an async executor); tokio runs the
+//! watcher and the shutdown sequence. Each forward is meant to run single-threaded
+//! (`RAYON_NUM_THREADS=1`, set by the binary unless already set), parallelism coming from the
+//! workers: the models' matrices are too small for intra-op threads to pay off.
+
+pub mod config;
+pub mod error;
+pub mod forecast;
+pub mod interaction;
+pub mod prepare;
+pub mod queue;
+pub mod registry;
+pub mod reply;
+pub mod serve_args;
+pub mod service;
+pub mod shutdown;
+pub mod stats;
+pub mod watcher;
+pub mod worker;
+pub mod zenoh_args;
+
+pub use config::{ConfigError, CvConfig, Limits, ResampleConfig, ServeConfig};
+pub use error::ServeError;
+pub use queue::BatchQueue;
+pub use registry::ModelRegistry;
+pub use serve_args::ServeArgs;
+pub use service::run;
+pub use shutdown::shutdown_signal;
+pub use stats::{ReloadCounts, ServerStats, StatsReply};
+pub use watcher::Watcher;
+pub use zenoh_args::{ZenohArgs, ZenohConfigError, ZenohMode};

@@ -1,0 +1,222 @@
+//! `BatchQueue`: the bounded queue between the zenoh callbacks and the inference workers, and
+//! the batching rule.
+//!
+//! `try_push` never blocks: a full queue hands the item back so the callback can answer
+//! `overloaded` at once. A worker `pop`s the oldest item, then `take_matching` adds queued items
+//! that can share its forward pass (same model), oldest first, up to the batch size; with a
+//! non-zero wait it waits that long for more matching items, otherwise it takes only what is
+//! already there (no added latency when idle). After `close`, pushes fail and workers drain
+//! what is left.
+
+use std::collections::VecDeque;
+use std::sync::{Condvar, Mutex, MutexGuard, PoisonError};
+use std::time::{Duration, Instant};
+
+/// Why an item was not queued; the item comes back.
+#[derive(Debug)]
+pub enum PushError<T> {
+    /// The queue is at capacity.
+    Full(T),
+    /// The queue is closed (shutting down).
+    Closed(T),
+}
+
+#[derive(Debug)]
+struct State<T> {
+    items: VecDeque<T>,
+    closed: bool,
+}
+
+/// A bounded multi-producer, multi-consumer queue with batch takes. See the module docs.
+#[derive(Debug)]
+pub struct BatchQueue<T> {
+    state: Mutex<State<T>>,
+    changed: Condvar,
+    capacity: usize,
+}
+
+impl<T> BatchQueue<T> {
+    /// An open queue holding at most `capacity` items.
+    pub fn new(capacity: usize) -> Self {
+        Self {
+            state: Mutex::new(State {
+                items: VecDeque::with_capacity(capacity),
+                closed: false,
+            }),
+            changed: Condvar::new(),
+            capacity,
+        }
+    }
+
+    fn lock(&self) -> MutexGuard<'_, State<T>> {
+        // Nothing panics while the lock is held; if something did, the deque is still sound.
+        self.state.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+
+    /// The capacity.
+    pub fn capacity(&self) -> usize {
+        self.capacity
+    }
+
+    /// Items waiting now.
+    pub fn len(&self) -> usize {
+        self.lock().items.len()
+    }
+
+    /// Whether no item is waiting.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Queues `item` unless the queue is full or closed; never blocks.
+    pub fn try_push(&self, item: T) -> Result<(), PushError<T>> {
+        let mut state = self.lock();
+        if state.closed {
+            return Err(PushError::Closed(item));
+        }
+        if state.items.len() >= self.capacity {
+            return Err(PushError::Full(item));
+        }
+        state.items.push_back(item);
+        drop(state);
+        // All: a worker waiting in `take_matching` may not want this item while another sleeps.
+        self.changed.notify_all();
+        Ok(())
+    }
+
+    /// Refuses further pushes and wakes every waiting worker; queued items stay to be drained.
+    pub fn close(&self) {
+        self.lock().closed = true;
+        self.changed.notify_all();
+    }
+
+    /// Waits for the oldest item; `None` once the queue is closed and empty.
+    pub fn pop(&self) -> Option<T> {
+        let mut state = self.lock();
+        loop {
+            if let Some(item) = state.items.pop_front() {
+                return Some(item);
+            }
+            if state.closed {
+                return None;
+            }
+            state = self
+                .changed
+                .wait(state)
+                .unwrap_or_else(PoisonError::into_inner);
+        }
+    }
+
+    /// Moves queued items for which `matches` holds into `batch`, oldest first, until `batch`
+    /// has `max` items. With `wait > 0`, waits up to `wait` for more matching items while the
+    /// batch is not full (never once the queue is closed).
+    pub fn take_matching(
+        &self,
+        batch: &mut Vec<T>,
+        max: usize,
+        wait: Duration,
+        mut matches: impl FnMut(&T) -> bool,
+    ) {
+        let deadline = Instant::now() + wait;
+        let mut state = self.lock();
+        loop {
+            let mut i = 0;
+            while batch.len() < max && i < state.items.len() {
+                if matches(&state.items[i]) {
+                    if let Some(item) = state.items.remove(i) {
+                        batch.push(item);
+                    }
+                } else {
+                    i += 1;
+                }
+            }
+            let now = Instant::now();
+            if batch.len() >= max || state.closed || now >= deadline {
+                break;
+            }
+            state = self
+                .changed
+                .wait_timeout(state, deadline - now)
+                .unwrap_or_else(PoisonError::into_inner)
+                .0;
+        }
+        let others_waiting = !state.items.is_empty();
+        drop(state);
+        if others_waiting {
+            // Items this batch did not take: make sure an idle worker sees them.
+            self.changed.notify_one();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+
+    use super::*;
+
+    #[test]
+    fn full_and_closed_queues_hand_items_back() {
+        let q = BatchQueue::new(2);
+        assert!(q.try_push(1).is_ok() && q.try_push(2).is_ok());
+        assert!(matches!(q.try_push(3), Err(PushError::Full(3))));
+        q.close();
+        assert!(matches!(q.try_push(4), Err(PushError::Closed(4))));
+        assert_eq!((q.pop(), q.pop(), q.pop()), (Some(1), Some(2), None));
+    }
+
+    #[test]
+    fn batches_take_matching_items_in_order_up_to_max() {
+        let q = BatchQueue::new(16);
+        for x in [10, 21, 12, 14, 23, 16] {
+            assert!(q.try_push(x).is_ok());
+        }
+        let first = q.pop().expect("queued");
+        let mut batch = vec![first];
+        q.take_matching(&mut batch, 3, Duration::ZERO, |x| x / 10 == first / 10);
+        assert_eq!(batch, vec![10, 12, 14]);
+        assert_eq!(q.len(), 3);
+        let first = q.pop().expect("queued");
+        let mut batch = vec![first];
+        q.take_matching(&mut batch, 8, Duration::ZERO, |x| x / 10 == first / 10);
+        assert_eq!(batch, vec![21, 23]);
+        assert_eq!(q.pop(), Some(16));
+    }
+
+    #[test]
+    fn a_batch_wait_collects_late_items_and_ends_at_the_deadline() {
+        let q = Arc::new(BatchQueue::new(8));
+        let pusher = {
+            let q = q.clone();
+            std::thread::spawn(move || {
+                std::thread::sleep(Duration::from_millis(20));
+                let _ = q.try_push(2);
+            })
+        };
+        let mut batch = vec![1];
+        let start = Instant::now();
+        q.take_matching(&mut batch, 2, Duration::from_secs(5), |_| true);
+        assert_eq!(batch, vec![1, 2]);
+        assert!(
+            start.elapsed() < Duration::from_secs(4),
+            "woke on the push, not the deadline"
+        );
+        let _ = pusher.join();
+        let start = Instant::now();
+        q.take_matching(&mut batch, 8, Duration::from_millis(30), |_| true);
+        assert!(start.elapsed() >= Duration::from_millis(30));
+        assert_eq!(batch.len(), 2);
+    }
+
+    #[test]
+    fn closing_wakes_a_waiting_worker() {
+        let q: Arc<BatchQueue<u8>> = Arc::new(BatchQueue::new(1));
+        let worker = {
+            let q = q.clone();
+            std::thread::spawn(move || q.pop())
+        };
+        std::thread::sleep(Duration::from_millis(20));
+        q.close();
+        assert_eq!(worker.join().ok(), Some(None));
+    }
+}

@@ -1,0 +1,177 @@
+//! Answering a predict query exactly once: [`Responder`] owns the zenoh `Query` until it has
+//! replied, and [`error_reply`] is the one mapping from [`ServeError`] to a wire `ErrorReply`.
+//!
+//! A `Responder` that is dropped without replying (a bug, or a panic unwinding through a worker)
+//! answers `internal` from its `Drop`, so no query is ever left without a reply. Replying drops
+//! the `Query`, which tells zenoh the query is complete.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use neurosym_proto::{Codec, ErrorCode, ErrorReply, Forecast};
+use tracing::{debug, warn};
+use zenoh::Wait;
+use zenoh::query::Query;
+
+use crate::error::ServeError;
+use crate::stats::{ServerStats, micros};
+
+/// The wire code of a failure.
+pub fn error_code(err: &ServeError) -> ErrorCode {
+    match err {
+        ServeError::Decode(e) => e.code(),
+        ServeError::NoModelInKey { .. }
+        | ServeError::LimitExceeded { .. }
+        | ServeError::NonFinite { .. }
+        | ServeError::EmptyId { .. }
+        | ServeError::DuplicateId { .. }
+        | ServeError::History { .. }
+        | ServeError::BadOption { .. }
+        | ServeError::Scene { .. }
+        | ServeError::HorizonTooLong { .. } => ErrorCode::BadRequest,
+        ServeError::UnknownModel { .. } => ErrorCode::UnknownModel,
+        ServeError::Overloaded { .. } => ErrorCode::Overloaded,
+        ServeError::ShuttingDown => ErrorCode::ShuttingDown,
+        ServeError::Inference { .. } | ServeError::Encode(_) | ServeError::Internal(_) => {
+            ErrorCode::Internal
+        }
+    }
+}
+
+/// The `ErrorReply` that answers `err` for the request `request_id` (`""` if unknown).
+pub fn error_reply(err: &ServeError, request_id: &str) -> ErrorReply {
+    ErrorReply::new(request_id, error_code(err), err.to_string())
+}
+
+/// The one answer a predict query will get. See the module docs.
+pub struct Responder {
+    query: Option<Query>,
+    codec: Codec,
+    arrived: Instant,
+    request_id: String,
+    stats: Arc<ServerStats>,
+}
+
+impl std::fmt::Debug for Responder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Responder")
+            .field(
+                "key",
+                &self
+                    .query
+                    .as_ref()
+                    .map(|q| q.key_expr().as_str().to_string()),
+            )
+            .field("codec", &self.codec)
+            .field("request_id", &self.request_id)
+            .finish()
+    }
+}
+
+impl Responder {
+    /// Takes charge of `query`, which arrived at `arrived` and is answered in `codec`.
+    pub fn new(query: Query, codec: Codec, arrived: Instant, stats: Arc<ServerStats>) -> Self {
+        Self {
+            query: Some(query),
+            codec,
+            arrived,
+            request_id: String::new(),
+            stats,
+        }
+    }
+
+    /// The query's payload (empty if it has none). Borrowed when zenoh holds it contiguously.
+    pub fn payload(&self) -> std::borrow::Cow<'_, [u8]> {
+        self.query
+            .as_ref()
+            .and_then(Query::payload)
+            .map(|p| p.to_bytes())
+            .unwrap_or(std::borrow::Cow::Borrowed(&[]))
+    }
+
+    /// The reply codec.
+    pub fn codec(&self) -> Codec {
+        self.codec
+    }
+
+    /// When the query arrived.
+    pub fn arrived(&self) -> Instant {
+        self.arrived
+    }
+
+    /// Sets the request id echoed in an error reply (known once the snapshot is decoded).
+    pub fn set_request_id(&mut self, request_id: &str) {
+        request_id.clone_into(&mut self.request_id);
+    }
+
+    /// Replies with `forecast`, filling in `timings.total_us`; `queue_us` is recorded in stats.
+    pub fn send_forecast(mut self, mut forecast: Forecast) {
+        let Some(query) = self.query.take() else {
+            return;
+        };
+        let total_us = micros(self.arrived.elapsed());
+        forecast.timings.total_us = total_us;
+        match self.codec.encode(&forecast) {
+            Ok(bytes) => {
+                let key = query.key_expr().clone();
+                if let Err(e) = query
+                    .reply(key, bytes)
+                    .encoding(self.codec.encoding())
+                    .wait()
+                {
+                    warn!(cause = %e, request_id = %forecast.request_id, "sending a forecast failed");
+                }
+                self.stats.record_outcome(None);
+                self.stats
+                    .record_request(total_us, forecast.timings.queue_us);
+            }
+            Err(e) => {
+                self.query = Some(query);
+                self.send_error(&ServeError::Encode(e));
+            }
+        }
+    }
+
+    /// Replies with the error reply of `err`.
+    pub fn send_error(mut self, err: &ServeError) {
+        if let Some(query) = self.query.take() {
+            reply_error(
+                &query,
+                self.codec,
+                &error_reply(err, &self.request_id),
+                &self.stats,
+            );
+        }
+    }
+}
+
+impl Drop for Responder {
+    fn drop(&mut self) {
+        if let Some(query) = self.query.take() {
+            let err = ServeError::Internal(
+                "the server dropped this request without answering it (a bug)".into(),
+            );
+            warn!(request_id = %self.request_id, "request dropped unanswered; replying internal");
+            reply_error(
+                &query,
+                self.codec,
+                &error_reply(&err, &self.request_id),
+                &self.stats,
+            );
+        }
+    }
+}
+
+/// Sends `reply` with `reply_err` in `codec` (JSON if that fails) and counts it.
+fn reply_error(query: &Query, codec: Codec, reply: &ErrorReply, stats: &ServerStats) {
+    debug!(code = %reply.code, request_id = %reply.request_id, message = %reply.message, "error reply");
+    let (codec, bytes) = match codec.encode(reply) {
+        Ok(bytes) => (codec, bytes),
+        // An ErrorReply always encodes; fall back to JSON rather than leave the query unanswered.
+        Err(_) => (Codec::Json, serde_json::to_vec(reply).unwrap_or_default()),
+    };
+    if let Err(e) = query.reply_err(bytes).encoding(codec.encoding()).wait() {
+        warn!(cause = %e, code = %reply.code, "sending an error reply failed");
+    }
+    stats.record_outcome(Some(reply.code));
+}

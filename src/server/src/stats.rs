@@ -1,0 +1,259 @@
+//! `ServerStats`: request counters per outcome, batch sizes, latency histograms and model-reload
+//! counters of one replica, summarised into the `neurosym/v1/stats/<zid>` reply.
+//!
+//! Counters are atomics; histograms (`hdrhistogram`, 3 significant digits, 1 µs to 1 h) sit
+//! behind a mutex each, taken once per request or batch for a few nanoseconds.
+
+use std::collections::BTreeMap;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::{Duration, Instant};
+
+use hdrhistogram::Histogram;
+use neurosym_proto::{ErrorCode, LatencySummary, ModelRef, OutcomeCounts, PROTOCOL_VERSION, Stats};
+use serde::Serialize;
+
+/// Highest value a latency histogram tracks, µs (one hour); larger values are clamped.
+const MAX_TRACKED_US: u64 = 3_600_000_000;
+
+/// The outcome of a model-file load, for `neurosym_model_reload_total{result}`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ReloadResult {
+    /// A new or changed file was loaded and now serves.
+    Ok,
+    /// A file was rejected; the previous model of that name (if any) keeps serving.
+    Error,
+    /// A deleted file's model was unloaded.
+    Unloaded,
+}
+
+/// `neurosym_model_reload_total{result}`: model-file events since start.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, serde::Deserialize)]
+pub struct ReloadCounts {
+    /// Files loaded (`result="ok"`).
+    pub ok: u64,
+    /// Files rejected (`result="error"`).
+    pub error: u64,
+    /// Models unloaded because their file was deleted (`result="unloaded"`).
+    pub unloaded: u64,
+}
+
+/// The JSON body of a stats reply: the protocol's [`Stats`] plus server extensions that a
+/// client decoding `Stats` ignores (unknown JSON fields are skipped).
+#[derive(Debug, Clone, Serialize)]
+pub struct StatsReply {
+    /// The protocol fields.
+    #[serde(flatten)]
+    pub stats: Stats,
+    /// Model-file reload counters (extension of this server).
+    pub model_reloads: ReloadCounts,
+}
+
+/// Live counters of one replica.
+#[derive(Debug)]
+pub struct ServerStats {
+    started: Instant,
+    outcomes: [AtomicU64; 1 + ErrorCode::ALL.len()],
+    batches: AtomicU64,
+    batch_sizes: Mutex<BTreeMap<u32, u64>>,
+    latency: Mutex<Histogram<u64>>,
+    queue: Mutex<Histogram<u64>>,
+    inference: Mutex<Histogram<u64>>,
+    reloads: [AtomicU64; 3],
+}
+
+fn histogram() -> Histogram<u64> {
+    Histogram::new_with_bounds(1, MAX_TRACKED_US, 3)
+        .expect("constant histogram bounds are valid; this is a bug")
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    // A panic while recording leaves the histogram usable: recover the guard.
+    m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// Microseconds of a duration, saturating.
+pub fn micros(d: Duration) -> u64 {
+    u64::try_from(d.as_micros()).unwrap_or(u64::MAX)
+}
+
+fn summary(h: &Histogram<u64>) -> LatencySummary {
+    if h.is_empty() {
+        return LatencySummary::default();
+    }
+    LatencySummary {
+        p50: h.value_at_quantile(0.50),
+        p90: h.value_at_quantile(0.90),
+        p99: h.value_at_quantile(0.99),
+        p999: h.value_at_quantile(0.999),
+        max: h.max(),
+        mean: h.mean(),
+        count: h.len(),
+    }
+}
+
+fn outcome_index(code: Option<ErrorCode>) -> usize {
+    match code {
+        None => 0,
+        Some(code) => 1 + ErrorCode::ALL.iter().position(|c| *c == code).unwrap_or(0),
+    }
+}
+
+impl Default for ServerStats {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl ServerStats {
+    /// Empty counters; uptime counts from now.
+    pub fn new() -> Self {
+        Self {
+            started: Instant::now(),
+            outcomes: std::array::from_fn(|_| AtomicU64::new(0)),
+            batches: AtomicU64::new(0),
+            batch_sizes: Mutex::new(BTreeMap::new()),
+            latency: Mutex::new(histogram()),
+            queue: Mutex::new(histogram()),
+            inference: Mutex::new(histogram()),
+            reloads: std::array::from_fn(|_| AtomicU64::new(0)),
+        }
+    }
+
+    /// Seconds since start.
+    pub fn uptime_s(&self) -> f64 {
+        self.started.elapsed().as_secs_f64()
+    }
+
+    /// Counts one answered predict request: `None` for a forecast, else its error code.
+    pub fn record_outcome(&self, code: Option<ErrorCode>) {
+        self.outcomes[outcome_index(code)].fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// Records the latencies of one forecast: arrival to reply, and time in the queue.
+    pub fn record_request(&self, total_us: u64, queue_us: u64) {
+        lock(&self.latency).saturating_record(total_us.max(1));
+        lock(&self.queue).saturating_record(queue_us.max(1));
+    }
+
+    /// Records one forward pass of `size` requests.
+    pub fn record_batch(&self, size: usize, inference_us: u64) {
+        self.batches.fetch_add(1, Ordering::Relaxed);
+        let size = u32::try_from(size).unwrap_or(u32::MAX);
+        *lock(&self.batch_sizes).entry(size).or_insert(0) += 1;
+        lock(&self.inference).saturating_record(inference_us.max(1));
+    }
+
+    /// Counts one model-file event.
+    pub fn record_reload(&self, result: ReloadResult) {
+        let i = match result {
+            ReloadResult::Ok => 0,
+            ReloadResult::Error => 1,
+            ReloadResult::Unloaded => 2,
+        };
+        self.reloads[i].fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// Requests answered so far, by outcome.
+    pub fn outcomes(&self) -> OutcomeCounts {
+        let get =
+            |code: Option<ErrorCode>| self.outcomes[outcome_index(code)].load(Ordering::Relaxed);
+        OutcomeCounts {
+            ok: get(None),
+            bad_request: get(Some(ErrorCode::BadRequest)),
+            unknown_model: get(Some(ErrorCode::UnknownModel)),
+            overloaded: get(Some(ErrorCode::Overloaded)),
+            internal: get(Some(ErrorCode::Internal)),
+            unsupported_version: get(Some(ErrorCode::UnsupportedVersion)),
+            payload_too_large: get(Some(ErrorCode::PayloadTooLarge)),
+            shutting_down: get(Some(ErrorCode::ShuttingDown)),
+        }
+    }
+
+    /// Reload counters so far.
+    pub fn reloads(&self) -> ReloadCounts {
+        let get = |i: usize| self.reloads[i].load(Ordering::Relaxed);
+        ReloadCounts {
+            ok: get(0),
+            error: get(1),
+            unloaded: get(2),
+        }
+    }
+
+    /// The stats reply of this replica.
+    pub fn reply(
+        &self,
+        zid: &str,
+        queue_depth: usize,
+        queue_capacity: usize,
+        models: Vec<ModelRef>,
+    ) -> StatsReply {
+        let to_u32 = |n: usize| u32::try_from(n).unwrap_or(u32::MAX);
+        let stats = Stats {
+            version: PROTOCOL_VERSION,
+            zid: zid.to_string(),
+            uptime_s: self.uptime_s(),
+            requests: self.outcomes(),
+            queue_depth: to_u32(queue_depth),
+            queue_capacity: to_u32(queue_capacity),
+            batches: self.batches.load(Ordering::Relaxed),
+            batch_size_hist: lock(&self.batch_sizes)
+                .iter()
+                .map(|(s, c)| (*s, *c))
+                .collect(),
+            latency_us: summary(&lock(&self.latency)),
+            queue_us: summary(&lock(&self.queue)),
+            inference_us: summary(&lock(&self.inference)),
+            models,
+        };
+        StatsReply {
+            stats,
+            model_reloads: self.reloads(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn counters_and_summaries_add_up() {
+        let s = ServerStats::new();
+        s.record_outcome(None);
+        s.record_outcome(Some(ErrorCode::Overloaded));
+        s.record_outcome(Some(ErrorCode::ShuttingDown));
+        for us in 1..=100 {
+            s.record_request(us * 10, us);
+        }
+        s.record_batch(2, 50);
+        s.record_batch(2, 70);
+        s.record_batch(5, 90);
+        s.record_reload(ReloadResult::Error);
+        let r = s.reply("z", 1, 4, vec![]);
+        assert_eq!(r.stats.requests.total(), 3);
+        assert_eq!(
+            (r.stats.requests.overloaded, r.stats.requests.shutting_down),
+            (1, 1)
+        );
+        assert_eq!(r.stats.batch_size_hist, vec![(2, 2), (5, 1)]);
+        assert_eq!(r.stats.latency_us.count, 100);
+        assert_eq!(r.stats.latency_us.max, 1000);
+        assert!(
+            (495..=505).contains(&r.stats.latency_us.p50),
+            "{:?}",
+            r.stats.latency_us
+        );
+        assert_eq!(
+            r.model_reloads,
+            ReloadCounts {
+                ok: 0,
+                error: 1,
+                unloaded: 0
+            }
+        );
+        let json = serde_json::to_value(&r).expect("serialisable");
+        assert_eq!(json["model_reloads"]["error"], 1);
+        assert_eq!(json["zid"], "z");
+    }
+}

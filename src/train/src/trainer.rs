@@ -1,0 +1,825 @@
+//! `neurosym-train train`: the SGAN training loop (spec §6.6–6.7) for SGAN, NeuroSyM-SGAN and the
+//! constant-alpha ablation, with checkpoints that resume bit-for-bit.
+//!
+//! One iteration is one discriminator step then one generator step, each on a fresh batch of
+//! `batch_size` scenes. D: bce(real, y_r) + bce(fake, 0) with y_r ~ U(0.7, 1.2). G: variety loss
+//! (best of `best_k` samples in the batch dimension, relative displacements) × `l2_weight` plus the
+//! adversarial bce(fake of the last sample, y_g), y_g ~ U(0.7, 1.2), gradient 2-norm clipped at
+//! `clip_g`. Adam (torch semantics, no weight decay), separate variables and optimisers for G and D.
+//! Initialisation follows SGAN (Kaiming-normal Linear weights, U(±1/√fan_in) biases, U(±1/√h) LSTM),
+//! drawn from the run's seeded RNG so the run is reproducible.
+//!
+//! State that a checkpoint holds: G and D variables, both Adam moments and step counts, the RNG
+//! state, the loader's permutation and position, the iteration, the validation history and the wall
+//! time so far. A run killed at any moment and restarted with `--resume` continues from its last
+//! checkpoint and ends with the same model file as an uninterrupted run (single-threaded CPU).
+
+use std::collections::{BTreeMap, HashMap};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail, ensure};
+use candle_core::{DType, Device, Tensor, Var};
+use candle_nn::{VarBuilder, VarMap};
+use neurosym_core::dataset::{EthUcyScene, Split, data_root};
+use neurosym_core::metrics::{MetricSummary, Protocol};
+use neurosym_core::qtc::{Calculus, CndRule, Q12Rule, QtcConfig};
+use neurosym_core::rng::Rng;
+use neurosym_core::window::{SceneWindow, WindowConfig, WindowSet};
+use neurosym_nets::loader::predictor_from_bytes;
+use neurosym_nets::model_file::{
+    AlphaMode, FORMAT_VERSION, Manifest, QtcSettings, TrainingInfo, unix_now, write_atomically,
+    write_model_file,
+};
+use neurosym_nets::optim::{Adam, AdamConfig};
+use neurosym_nets::predictor::Architecture;
+use neurosym_nets::sgan::{
+    Discriminator, Generator, Pooling, SganConfig, discriminator_loss, generator_adversarial_loss,
+    relative_to_abs, variety_loss,
+};
+use neurosym_nets::sgan_predictor::PairWeighting;
+use serde::{Deserialize, Serialize};
+
+use crate::batch::{Batch, Loader, Sample, collate, make_samples, mean_neighbour_weight};
+use crate::evaluate::evaluate_windows;
+
+/// Arguments of `neurosym-train train`.
+#[derive(Debug, Clone, clap::Args, Serialize, Deserialize)]
+pub struct TrainArgs {
+    /// Architecture: sgan, neurosym-sgan or neurosym-sgan-const.
+    #[arg(long, default_value = "neurosym-sgan")]
+    pub arch: String,
+    /// Held-out scene (train on the other four, leave-one-out), or `all` (train on the union of the
+    /// five train splits, validate on the union of the val splits; no test split).
+    #[arg(long)]
+    pub dataset: String,
+    /// Predicted steps (8 or 12).
+    #[arg(long, default_value_t = 12)]
+    pub pred_len: usize,
+    /// Seed of everything random in the run (init, batches, noise, labels).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Iterations (one D step + one G step); default int(epochs × train scenes / batch size).
+    #[arg(long)]
+    pub iterations: Option<u64>,
+    /// Epochs, used when --iterations is absent.
+    #[arg(long, default_value_t = 200.0)]
+    pub epochs: f64,
+    /// Scenes per batch.
+    #[arg(long, default_value_t = 64)]
+    pub batch_size: usize,
+    /// QTC calculus of the alpha weights (b, c, bc, c2).
+    #[arg(long, default_value = "c")]
+    pub qtc_calculus: String,
+    /// QTC threshold q in metres per step.
+    #[arg(long, default_value_t = neurosym_core::qtc::DEFAULT_THRESHOLD)]
+    pub qtc_threshold: f64,
+    /// CND rule behind alpha: dominance or continuity.
+    #[arg(long, default_value = "dominance")]
+    pub cnd_rule: String,
+    /// q1/q2 rule: projection or distance.
+    #[arg(long, default_value = "projection")]
+    pub q12: String,
+    /// Constant weight of neurosym-sgan-const (default: mean neighbour alpha over the training set).
+    #[arg(long)]
+    pub alpha_constant: Option<f32>,
+    /// Generator learning rate.
+    #[arg(long, default_value_t = 1e-4)]
+    pub g_lr: f64,
+    /// Discriminator learning rate.
+    #[arg(long, default_value_t = 1e-3)]
+    pub d_lr: f64,
+    /// Generator gradient-norm clip (0 = off).
+    #[arg(long, default_value_t = 2.0)]
+    pub clip_g: f64,
+    /// Samples of the variety loss.
+    #[arg(long, default_value_t = 20)]
+    pub best_k: usize,
+    /// Weight of the variety (L2) loss.
+    #[arg(long, default_value_t = 1.0)]
+    pub l2_weight: f64,
+    /// Validate (one sample, as SGAN's check_accuracy) every N iterations.
+    #[arg(long, default_value_t = 300)]
+    pub val_every: u64,
+    /// Write a checkpoint every N iterations.
+    #[arg(long, default_value_t = 100)]
+    pub checkpoint_every: u64,
+    /// The model file to write.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Directory of the checkpoint and the log (default: `<out>.run/`).
+    #[arg(long)]
+    pub run_dir: Option<PathBuf>,
+    /// Continue from the run directory's checkpoint.
+    #[arg(long)]
+    #[serde(skip)]
+    pub resume: bool,
+    /// Stop (as if killed) right after the checkpoint of this iteration; for testing resume.
+    #[arg(long, hide = true)]
+    #[serde(skip)]
+    pub stop_after: Option<u64>,
+    /// Use at most this many windows of each split (tiny runs and tests).
+    #[arg(long)]
+    pub max_windows: Option<usize>,
+    /// Final evaluation: none, val, or val,test (best-of-`eval_samples`, scene protocol).
+    #[arg(long, default_value = "val,test")]
+    pub final_eval: String,
+    /// Samples of the final evaluation.
+    #[arg(long, default_value_t = 20)]
+    pub eval_samples: usize,
+    /// Data root (eth_ucy/, jrdb/); default $NEUROSYM_DATA or ../shared/datasets.
+    #[arg(long, env = "NEUROSYM_DATA")]
+    #[serde(skip)]
+    pub data_root: Option<PathBuf>,
+    /// Show no progress bar.
+    #[arg(long)]
+    #[serde(skip)]
+    pub quiet: bool,
+}
+
+/// One validation record.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct ValRecord {
+    iteration: u64,
+    ade: f64,
+    fde: f64,
+    d_loss: f64,
+    g_l2: f64,
+    g_adv: f64,
+}
+
+/// The checkpoint's JSON metadata.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct CheckpointMeta {
+    args: serde_json::Value,
+    iteration: u64,
+    rng: [u64; 4],
+    loader: Loader,
+    opt_g_steps: u64,
+    opt_d_steps: u64,
+    history: Vec<ValRecord>,
+    elapsed_s: f64,
+    alpha_constant: Option<f32>,
+}
+
+const CHECKPOINT_KEY: &str = "neurosym.checkpoint";
+
+fn parse_arch(s: &str) -> Result<(Architecture, AlphaMode)> {
+    Ok(match s {
+        "sgan" => (Architecture::Sgan, AlphaMode::None),
+        "neurosym-sgan" => (Architecture::NeurosymSgan, AlphaMode::Cnd),
+        "neurosym-sgan-const" => (Architecture::NeurosymSganConst, AlphaMode::Constant),
+        other => bail!("--arch {other:?}: expected sgan, neurosym-sgan or neurosym-sgan-const"),
+    })
+}
+
+fn qtc_config(args: &TrainArgs) -> Result<QtcConfig> {
+    let calculus: Calculus = args
+        .qtc_calculus
+        .parse()
+        .map_err(|e| anyhow::anyhow!("--qtc-calculus: {e}"))?;
+    let cnd_rule = match args.cnd_rule.as_str() {
+        "dominance" => CndRule::Dominance,
+        "continuity" => CndRule::Continuity,
+        other => bail!("--cnd-rule {other:?}: expected dominance or continuity"),
+    };
+    let q12_rule = match args.q12.as_str() {
+        "projection" => Q12Rule::Projection,
+        "distance" => Q12Rule::Distance,
+        other => bail!("--q12 {other:?}: expected projection or distance"),
+    };
+    let cfg = QtcConfig {
+        calculus,
+        threshold: args.qtc_threshold,
+        q12_rule,
+        cnd_rule,
+        ..QtcConfig::default()
+    };
+    cfg.validate()
+        .map_err(|e| anyhow::anyhow!("QTC settings: {e}"))?;
+    Ok(cfg)
+}
+
+/// Training and validation windows, and test windows when a scene is held out.
+/// Train, val and test windows of a run, and the scenes whose train splits were used.
+struct Splits {
+    train: Vec<SceneWindow>,
+    val: Vec<SceneWindow>,
+    test: Vec<SceneWindow>,
+    train_scenes: Vec<String>,
+}
+
+fn load_splits(args: &TrainArgs, wcfg: WindowConfig) -> Result<Splits> {
+    let root = data_root(args.data_root.as_deref());
+    let limit = |mut w: Vec<SceneWindow>| {
+        if let Some(m) = args.max_windows {
+            w.truncate(m);
+        }
+        w
+    };
+    if args.dataset == "all" {
+        // The union of the five train (val) splits: every recording's train (val) file once.
+        let mut by_split = Vec::new();
+        for split in [Split::Train, Split::Val] {
+            let mut files: BTreeMap<std::ffi::OsString, PathBuf> = BTreeMap::new();
+            for scene in EthUcyScene::ALL {
+                for f in scene.split_files(&root, split)? {
+                    if let Some(name) = f.file_name() {
+                        files.entry(name.to_owned()).or_insert(f);
+                    }
+                }
+            }
+            by_split.push(WindowSet::from_files(files.into_values().collect(), wcfg)?.windows);
+        }
+        let val = by_split.pop().unwrap_or_default();
+        let train = by_split.pop().unwrap_or_default();
+        let names = EthUcyScene::ALL
+            .iter()
+            .map(|s| s.name().to_string())
+            .collect();
+        Ok(Splits {
+            train: limit(train),
+            val: limit(val),
+            test: Vec::new(),
+            train_scenes: names,
+        })
+    } else {
+        let scene: EthUcyScene = args.dataset.parse()?;
+        let load = |split| {
+            WindowSet::eth_ucy(&root, scene, split, wcfg).with_context(|| {
+                format!("loading {scene} {} from {}", split.name(), root.display())
+            })
+        };
+        let names = EthUcyScene::ALL
+            .iter()
+            .filter(|s| **s != scene)
+            .map(|s| s.name().to_string())
+            .collect();
+        Ok(Splits {
+            train: limit(load(Split::Train)?.windows),
+            val: limit(load(Split::Val)?.windows),
+            test: limit(load(Split::Test)?.windows),
+            train_scenes: names,
+        })
+    }
+}
+
+/// Re-draws every variable of a VarMap with SGAN's init from the run's RNG, in name order.
+fn reinit(varmap: &VarMap, rng: &mut Rng) -> Result<()> {
+    let data = varmap
+        .data()
+        .lock()
+        .map_err(|_| anyhow::anyhow!("varmap lock poisoned"))?;
+    let shapes: HashMap<String, Vec<usize>> = data
+        .iter()
+        .map(|(k, v)| (k.clone(), v.dims().to_vec()))
+        .collect();
+    let mut names: Vec<&String> = data.keys().collect();
+    names.sort();
+    for name in names {
+        let var = &data[name];
+        let dims = var.dims().to_vec();
+        let n: usize = dims.iter().product();
+        let lstm = ["weight_ih_l0", "weight_hh_l0", "bias_ih_l0", "bias_hh_l0"]
+            .iter()
+            .any(|s| name.ends_with(s));
+        let values: Vec<f32> = if lstm {
+            let bound = 1.0 / ((dims[0] / 4) as f64).sqrt();
+            (0..n).map(|_| rng.uniform(-bound, bound) as f32).collect()
+        } else if name.ends_with(".weight") {
+            let std = (2.0 / dims[1] as f64).sqrt();
+            (0..n).map(|_| (rng.normal() * std) as f32).collect()
+        } else if let Some(prefix) = name.strip_suffix(".bias") {
+            let fan_in = shapes
+                .get(&format!("{prefix}.weight"))
+                .map(|d| d[1])
+                .context("bias without weight")?;
+            let bound = 1.0 / (fan_in as f64).sqrt();
+            (0..n).map(|_| rng.uniform(-bound, bound) as f32).collect()
+        } else {
+            bail!("no init rule for variable {name}");
+        };
+        var.set(&Tensor::from_vec(values, dims.as_slice(), &Device::Cpu)?)?;
+    }
+    Ok(())
+}
+
+fn named_vars(varmap: &VarMap) -> Result<Vec<(String, Var)>> {
+    let data = varmap
+        .data()
+        .lock()
+        .map_err(|_| anyhow::anyhow!("varmap lock poisoned"))?;
+    let mut v: Vec<(String, Var)> = data.iter().map(|(k, v)| (k.clone(), v.clone())).collect();
+    v.sort_by(|a, b| a.0.cmp(&b.0));
+    Ok(v)
+}
+
+fn noise(rng: &mut Rng, k: usize, scenes: usize, dim: usize) -> Result<Tensor> {
+    let mut z = vec![0f32; k * scenes * dim];
+    rng.fill_normal_f32(&mut z);
+    Ok(Tensor::from_vec(z, (k, scenes, dim), &Device::Cpu)?)
+}
+
+/// Social GAN's `check_accuracy` (one sample): mean per-step and final displacement over agents.
+fn validate_one_sample(
+    g: &Generator,
+    val: &[&Sample],
+    cfg: &SganConfig,
+    rng: &mut Rng,
+) -> Result<(f64, f64)> {
+    let (mut ade, mut fde, mut n) = (0f64, 0f64, 0usize);
+    for chunk in val.chunks(64) {
+        let b = collate(chunk, cfg.obs_len, cfg.pred_len, &Device::Cpu)?;
+        let z = noise(rng, 1, b.scenes.num_scenes(), cfg.noise_dim)?;
+        let fake_rel = g.forward(&b.obs_traj, &b.obs_rel, &b.scenes, b.weights.as_ref(), &z)?;
+        let fake = relative_to_abs(&fake_rel, &b.obs_traj.get(cfg.obs_len - 1)?)?;
+        // (T, n, 2) -> (T, n)
+        let d = (fake - &b.pred_gt)?.sqr()?.sum(2)?.sqrt()?;
+        ade += d.sum_all()?.to_scalar::<f32>()? as f64;
+        fde += d.get(cfg.pred_len - 1)?.sum_all()?.to_scalar::<f32>()? as f64;
+        n += b.scenes.num_agents();
+    }
+    Ok((
+        ade / (n * cfg.pred_len).max(1) as f64,
+        fde / n.max(1) as f64,
+    ))
+}
+
+struct Models {
+    g: Generator,
+    d: Discriminator,
+    g_vars: VarMap,
+    d_vars: VarMap,
+    opt_g: Adam,
+    opt_d: Adam,
+}
+
+/// Losses of one iteration.
+struct StepLosses {
+    d: f64,
+    g_l2: f64,
+    g_adv: f64,
+}
+
+fn d_step(m: &mut Models, b: &Batch, cfg: &SganConfig, rng: &mut Rng) -> Result<f64> {
+    let z = noise(rng, 1, b.scenes.num_scenes(), cfg.noise_dim)?;
+    let fake_rel =
+        m.g.forward(&b.obs_traj, &b.obs_rel, &b.scenes, b.weights.as_ref(), &z)?
+            .detach();
+    let fake = relative_to_abs(&fake_rel, &b.obs_traj.get(cfg.obs_len - 1)?)?;
+    let traj_real = Tensor::cat(&[&b.obs_traj, &b.pred_gt], 0)?;
+    let traj_real_rel = Tensor::cat(&[&b.obs_rel, &b.pred_gt_rel], 0)?;
+    let traj_fake = Tensor::cat(&[&b.obs_traj, &fake], 0)?;
+    let traj_fake_rel = Tensor::cat(&[&b.obs_rel, &fake_rel], 0)?;
+    let scores_fake = m.d.forward(&traj_fake, &traj_fake_rel, &b.scenes)?;
+    let scores_real = m.d.forward(&traj_real, &traj_real_rel, &b.scenes)?;
+    let y_real = rng.uniform(0.7, 1.2) as f32;
+    let loss = discriminator_loss(&scores_real, &scores_fake, y_real)?;
+    m.opt_d.step(&loss.backward()?, None)?;
+    Ok(loss.to_scalar::<f32>()? as f64)
+}
+
+fn g_step(
+    m: &mut Models,
+    b: &Batch,
+    cfg: &SganConfig,
+    args: &TrainArgs,
+    rng: &mut Rng,
+) -> Result<(f64, f64)> {
+    let n = b.scenes.num_agents();
+    let k = args.best_k;
+    let final_h = m.g.encode(&b.obs_rel)?;
+    let ctx =
+        m.g.context(&final_h, &b.obs_traj, &b.scenes, b.weights.as_ref())?;
+    let z = noise(rng, k, b.scenes.num_scenes(), cfg.noise_dim)?;
+    // (pred_len, k·n, 2), sample-major
+    let fake_rel =
+        m.g.decode(&ctx, &z, &b.scenes, &b.obs_rel.get(cfg.obs_len - 1)?)?;
+    let l2 = (variety_loss(&fake_rel, &b.pred_gt_rel, None, &b.scenes)? * args.l2_weight)?;
+    // The adversarial term uses the last of the k samples (as Social GAN).
+    let last_rel = fake_rel.narrow(1, (k - 1) * n, n)?;
+    let last = relative_to_abs(&last_rel, &b.obs_traj.get(cfg.obs_len - 1)?)?;
+    let traj_fake = Tensor::cat(&[&b.obs_traj, &last], 0)?;
+    let traj_fake_rel = Tensor::cat(&[&b.obs_rel, &last_rel], 0)?;
+    let scores_fake = m.d.forward(&traj_fake, &traj_fake_rel, &b.scenes)?;
+    let y_fake = rng.uniform(0.7, 1.2) as f32;
+    let adv = generator_adversarial_loss(&scores_fake, y_fake)?;
+    let loss = (&l2 + &adv)?;
+    let clip = (args.clip_g > 0.0).then_some(args.clip_g);
+    m.opt_g.step(&loss.backward()?, clip)?;
+    Ok((
+        l2.to_scalar::<f32>()? as f64,
+        adv.to_scalar::<f32>()? as f64,
+    ))
+}
+
+fn tensors_with_prefix(vars: &[(String, Var)], prefix: &str) -> HashMap<String, Tensor> {
+    vars.iter()
+        .map(|(n, v)| (format!("{prefix}{n}"), v.as_tensor().clone()))
+        .collect()
+}
+
+fn save_checkpoint(path: &Path, m: &Models, meta: &CheckpointMeta) -> Result<()> {
+    let mut all = tensors_with_prefix(&named_vars(&m.g_vars)?, "g.");
+    all.extend(tensors_with_prefix(&named_vars(&m.d_vars)?, "d."));
+    all.extend(m.opt_g.state_tensors("opt_g."));
+    all.extend(m.opt_d.state_tensors("opt_d."));
+    let json = serde_json::to_string(meta)?;
+    let mut names: Vec<&String> = all.keys().collect();
+    names.sort();
+    let data: Vec<(&str, &Tensor)> = names.into_iter().map(|n| (n.as_str(), &all[n])).collect();
+    let bytes = safetensors::serialize(
+        data,
+        Some(HashMap::from([(CHECKPOINT_KEY.to_string(), json)])),
+    )?;
+    write_atomically(path, &bytes)?;
+    Ok(())
+}
+
+fn load_checkpoint(path: &Path, m: &mut Models) -> Result<CheckpointMeta> {
+    let bytes =
+        std::fs::read(path).with_context(|| format!("reading checkpoint {}", path.display()))?;
+    let (_, header) = safetensors::SafeTensors::read_metadata(&bytes)?;
+    let json = header
+        .metadata()
+        .as_ref()
+        .and_then(|m| m.get(CHECKPOINT_KEY))
+        .context("checkpoint has no neurosym.checkpoint metadata")?
+        .clone();
+    let meta: CheckpointMeta = serde_json::from_str(&json)?;
+    let tensors = candle_core::safetensors::load_buffer(&bytes, &Device::Cpu)?;
+    for (prefix, vars) in [
+        ("g.", named_vars(&m.g_vars)?),
+        ("d.", named_vars(&m.d_vars)?),
+    ] {
+        for (name, var) in vars {
+            let t = tensors
+                .get(&format!("{prefix}{name}"))
+                .with_context(|| format!("checkpoint lacks {prefix}{name}"))?;
+            var.set(t)?;
+        }
+    }
+    m.opt_g.load_state("opt_g.", &tensors, meta.opt_g_steps)?;
+    m.opt_d.load_state("opt_d.", &tensors, meta.opt_d_steps)?;
+    Ok(meta)
+}
+
+fn source_revision() -> String {
+    std::process::Command::new("git")
+        .args([
+            "-C",
+            env!("CARGO_MANIFEST_DIR"),
+            "describe",
+            "--always",
+            "--dirty",
+        ])
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .and_then(|o| String::from_utf8(o.stdout).ok())
+        .map(|s| s.trim().to_string())
+        .unwrap_or_else(|| "unknown".into())
+}
+
+/// What a finished run reports.
+#[derive(Debug, Clone, Serialize)]
+pub struct TrainOutcome {
+    /// The model file written.
+    pub out: PathBuf,
+    /// Iterations run in total.
+    pub iterations: u64,
+    /// Wall seconds in total (across resumes).
+    pub seconds: f64,
+    /// Final metrics (`val`, `test`).
+    pub metrics: BTreeMap<String, MetricSummary>,
+}
+
+/// Runs (or resumes) a training run and writes the model file.
+pub fn train(args: &TrainArgs) -> Result<TrainOutcome> {
+    let (arch, alpha_mode) = parse_arch(&args.arch)?;
+    ensure!(
+        args.batch_size > 0 && args.best_k > 0 && args.val_every > 0 && args.checkpoint_every > 0,
+        "--batch-size, --best-k, --val-every and --checkpoint-every must be positive"
+    );
+    let qtc = qtc_config(args)?;
+    let mut cfg = match arch {
+        Architecture::Sgan => SganConfig::sgan_20vp_20(),
+        _ => SganConfig::neurosym(),
+    };
+    cfg.pred_len = args.pred_len;
+    let wcfg = WindowConfig::sgan(args.pred_len);
+    let run_dir = args.run_dir.clone().unwrap_or_else(|| {
+        let mut d = args.out.as_os_str().to_owned();
+        d.push(".run");
+        PathBuf::from(d)
+    });
+    std::fs::create_dir_all(&run_dir).with_context(|| format!("creating {}", run_dir.display()))?;
+    if let Some(parent) = args.out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent)?;
+    }
+    let ckpt_path = run_dir.join("checkpoint.safetensors");
+    let mut log = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(run_dir.join("train.log"))?;
+    let args_json = serde_json::to_value(args)?;
+
+    let Splits {
+        train: train_w,
+        val: val_w,
+        test: test_w,
+        train_scenes,
+    } = load_splits(args, wcfg)?;
+    ensure!(
+        !train_w.is_empty() && !val_w.is_empty(),
+        "empty training or validation split"
+    );
+    // Weights with the CND alpha first (also the source of the ablation's constant).
+    let cnd_settings = QtcSettings {
+        config: qtc,
+        alpha_mode: AlphaMode::Cnd,
+        alpha_constant: None,
+    };
+    let uses_qtc = cfg.pooling == Pooling::NeuroSym;
+    let cnd_weighting = if uses_qtc {
+        Some(PairWeighting::new(&cnd_settings)?)
+    } else {
+        None
+    };
+    let mut train_s = make_samples(train_w, cfg.obs_len, cnd_weighting.as_ref())?;
+    let settings = match alpha_mode {
+        AlphaMode::Cnd => Some(cnd_settings),
+        AlphaMode::Constant => {
+            let c = match args.alpha_constant {
+                Some(c) => c,
+                None => mean_neighbour_weight(&train_s, cfg.obs_len)
+                    .context("no neighbour pairs for the constant")?,
+            };
+            Some(QtcSettings {
+                config: qtc,
+                alpha_mode: AlphaMode::Constant,
+                alpha_constant: Some(c),
+            })
+        }
+        AlphaMode::None => None,
+    };
+    let weighting = match &settings {
+        Some(s) if s.alpha_mode == AlphaMode::Constant => {
+            let w = PairWeighting::new(s)?;
+            let windows: Vec<SceneWindow> = train_s.into_iter().map(|s| s.window).collect();
+            train_s = make_samples(windows, cfg.obs_len, Some(&w))?;
+            Some(w)
+        }
+        Some(_) => cnd_weighting,
+        None => None,
+    };
+    let val_s = make_samples(val_w.clone(), cfg.obs_len, weighting.as_ref())?;
+    let iterations = args.iterations.unwrap_or_else(|| {
+        // Social GAN: int(num_epochs * len(train scenes) / batch_size / d_steps), d_steps = 1.
+        (args.epochs * train_s.len() as f64 / args.batch_size as f64) as u64
+    });
+    ensure!(iterations > 0, "zero iterations");
+
+    // Models, init from the run RNG, optimisers.
+    let dev = Device::Cpu;
+    let mut rng = Rng::new(args.seed);
+    let g_vars = VarMap::new();
+    let g = Generator::new(&cfg, VarBuilder::from_varmap(&g_vars, DType::F32, &dev))?;
+    let d_vars = VarMap::new();
+    let d = Discriminator::new(&cfg, VarBuilder::from_varmap(&d_vars, DType::F32, &dev))?;
+    reinit(&g_vars, &mut rng)?;
+    reinit(&d_vars, &mut rng)?;
+    let opt_g = Adam::new(
+        named_vars(&g_vars)?,
+        AdamConfig {
+            lr: args.g_lr,
+            ..AdamConfig::default()
+        },
+    )?;
+    let opt_d = Adam::new(
+        named_vars(&d_vars)?,
+        AdamConfig {
+            lr: args.d_lr,
+            ..AdamConfig::default()
+        },
+    )?;
+    let mut m = Models {
+        g,
+        d,
+        g_vars,
+        d_vars,
+        opt_g,
+        opt_d,
+    };
+    let mut meta = CheckpointMeta {
+        args: args_json.clone(),
+        iteration: 0,
+        rng: rng.state(),
+        loader: Loader::new(train_s.len(), args.batch_size),
+        opt_g_steps: 0,
+        opt_d_steps: 0,
+        history: Vec::new(),
+        elapsed_s: 0.0,
+        alpha_constant: settings.and_then(|s| s.alpha_constant),
+    };
+    if args.resume && ckpt_path.exists() {
+        let saved = load_checkpoint(&ckpt_path, &mut m)?;
+        ensure!(
+            saved.args == args_json,
+            "checkpoint {} was made with other arguments; refusing to resume (saved: {}, now: {})",
+            ckpt_path.display(),
+            saved.args,
+            args_json
+        );
+        rng = Rng::from_state(saved.rng);
+        meta = saved;
+        writeln!(log, "resumed at iteration {}", meta.iteration)?;
+    } else if ckpt_path.exists() {
+        bail!(
+            "{} exists: pass --resume to continue it, or remove the run directory",
+            ckpt_path.display()
+        );
+    } else {
+        writeln!(
+            log,
+            "start: {} windows train, {} val, {} test; {iterations} iterations; args {}",
+            train_s.len(),
+            val_s.len(),
+            test_w.len(),
+            args_json
+        )?;
+    }
+
+    let bar = if args.quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(iterations)
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:30}] {pos}/{len} {per_sec} ETA {eta} {msg}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar.set_position(meta.iteration);
+    let started = Instant::now();
+    let base_elapsed = meta.elapsed_s;
+    let mut last = StepLosses {
+        d: 0.0,
+        g_l2: 0.0,
+        g_adv: 0.0,
+    };
+    while meta.iteration < iterations {
+        let idx = meta.loader.next_batch(&mut rng);
+        let batch: Vec<&Sample> = idx.iter().map(|&i| &train_s[i]).collect();
+        let b = collate(&batch, cfg.obs_len, cfg.pred_len, &dev)?;
+        last.d = d_step(&mut m, &b, &cfg, &mut rng)?;
+        let idx = meta.loader.next_batch(&mut rng);
+        let batch: Vec<&Sample> = idx.iter().map(|&i| &train_s[i]).collect();
+        let b = collate(&batch, cfg.obs_len, cfg.pred_len, &dev)?;
+        (last.g_l2, last.g_adv) = g_step(&mut m, &b, &cfg, args, &mut rng)?;
+        meta.iteration += 1;
+        bar.inc(1);
+        ensure!(
+            last.d.is_finite() && last.g_l2.is_finite() && last.g_adv.is_finite(),
+            "loss diverged at iteration {}",
+            meta.iteration
+        );
+        if meta.iteration.is_multiple_of(args.val_every) || meta.iteration == iterations {
+            // Own RNG stream per validation, so validation never shifts the training stream.
+            let mut vrng = Rng::with_stream(args.seed, 1_000_000 + meta.iteration);
+            let vs: Vec<&Sample> = val_s.iter().collect();
+            let (ade, fde) = validate_one_sample(&m.g, &vs, &cfg, &mut vrng)?;
+            let rec = ValRecord {
+                iteration: meta.iteration,
+                ade,
+                fde,
+                d_loss: last.d,
+                g_l2: last.g_l2,
+                g_adv: last.g_adv,
+            };
+            bar.set_message(format!("val ADE {ade:.3} FDE {fde:.3}"));
+            writeln!(log, "{}", serde_json::to_string(&rec)?)?;
+            meta.history.push(rec);
+        }
+        if meta.iteration.is_multiple_of(args.checkpoint_every) || meta.iteration == iterations {
+            meta.rng = rng.state();
+            meta.opt_g_steps = m.opt_g.steps();
+            meta.opt_d_steps = m.opt_d.steps();
+            meta.elapsed_s = base_elapsed + started.elapsed().as_secs_f64();
+            save_checkpoint(&ckpt_path, &m, &meta)?;
+            if args.stop_after == Some(meta.iteration) {
+                bar.abandon();
+                writeln!(
+                    log,
+                    "stopped after iteration {} (--stop-after)",
+                    meta.iteration
+                )?;
+                bail!(
+                    "stopped after iteration {} as requested (--stop-after); resume with --resume",
+                    meta.iteration
+                );
+            }
+        }
+    }
+    bar.finish();
+    let seconds = base_elapsed + started.elapsed().as_secs_f64();
+    writeln!(
+        log,
+        "trained {iterations} iterations in {seconds:.1} s ({:.3} s/iteration)",
+        seconds / iterations as f64
+    )?;
+
+    // The model file: generator tensors under their PyTorch names, and the manifest.
+    let created_at = unix_now();
+    let name = args
+        .out
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("model")
+        .to_string();
+    let mut recipe = BTreeMap::new();
+    for (k, v) in [
+        ("g_lr", serde_json::json!(args.g_lr)),
+        ("d_lr", serde_json::json!(args.d_lr)),
+        ("clip_g", serde_json::json!(args.clip_g)),
+        ("best_k", serde_json::json!(args.best_k)),
+        ("l2_weight", serde_json::json!(args.l2_weight)),
+        ("d_type", serde_json::json!("global")),
+        ("d_steps", serde_json::json!(1)),
+        ("g_steps", serde_json::json!(1)),
+        ("final_state", serde_json::json!("last (as SGAN's g_state)")),
+        ("val_history", serde_json::to_value(&meta.history)?),
+    ] {
+        recipe.insert(k.to_string(), v);
+    }
+    let mut manifest = Manifest {
+        format_version: FORMAT_VERSION,
+        name: name.clone(),
+        version: format!("{}-s{}", created_at as u64, args.seed),
+        architecture: arch,
+        config: serde_json::to_value(&cfg)?,
+        time_step: 0.4,
+        obs_len: cfg.obs_len,
+        pred_len: cfg.pred_len,
+        qtc: settings,
+        training: Some(TrainingInfo {
+            data: if args.dataset == "all" {
+                "eth_ucy: union of the five train splits; validated on the union of the val splits"
+                    .into()
+            } else {
+                format!(
+                    "eth_ucy/{} leave-one-out: train on the other four scenes' train splits",
+                    args.dataset
+                )
+            },
+            train_scenes,
+            train_windows: train_s.len(),
+            seed: args.seed,
+            iterations,
+            batch_size: args.batch_size,
+            seconds,
+            recipe,
+        }),
+        metrics: BTreeMap::new(),
+        created_at,
+        source_revision: source_revision(),
+    };
+    let g_tensors: HashMap<String, Tensor> = tensors_with_prefix(&named_vars(&m.g_vars)?, "");
+    // Final metrics through the same loader and predictor the server and `eval` use.
+    let tmp_bytes = {
+        let probe = run_dir.join("final-probe.safetensors");
+        write_model_file(&probe, &manifest, &g_tensors)?;
+        let bytes = std::fs::read(&probe)?;
+        std::fs::remove_file(&probe)?;
+        bytes
+    };
+    let predictor = predictor_from_bytes(&name, &tmp_bytes)?;
+    let mut metrics = BTreeMap::new();
+    let wanted: Vec<&str> = args.final_eval.split(',').map(str::trim).collect();
+    for (split, windows) in [("val", &val_w), ("test", &test_w)] {
+        if wanted.contains(&split) && !windows.is_empty() {
+            let s = evaluate_windows(
+                predictor.as_ref(),
+                windows,
+                &wcfg,
+                args.eval_samples,
+                Protocol::Scene,
+                args.seed,
+                0,
+            )?;
+            writeln!(log, "final {split}: {}", serde_json::to_string(&s)?)?;
+            metrics.insert(split.to_string(), s);
+        }
+    }
+    manifest.metrics = metrics.clone();
+    write_model_file(&args.out, &manifest, &g_tensors)?;
+    writeln!(log, "wrote {}", args.out.display())?;
+    Ok(TrainOutcome {
+        out: args.out.clone(),
+        iterations,
+        seconds,
+        metrics,
+    })
+}

@@ -1,0 +1,11 @@
+//! End-to-end tests: a real `neurosym-server` and a zenoh client over loopback, one binary of
+//! topic modules (ripgrep style). Run with `cargo test -p neurosym-e2e --release`.
+
+#![allow(clippy::unwrap_used)] // tests may unwrap
+
+mod control;
+mod errors;
+mod overload;
+mod predict;
+mod reload;
+mod shutdown;

@@ -1,0 +1,63 @@
+//! Graceful shutdown: every query accepted before the signal is answered with a forecast, and
+//! `run` returns cleanly.
+
+use neurosym_e2e::{
+    crowd_with, eventually, install_reference, sgan_pooling_file, start_server, test_config, within,
+};
+use neurosym_proto::Codec;
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn shutdown_answers_every_accepted_query() -> anyhow::Result<()> {
+    let dir = tempfile::tempdir()?;
+    install_reference(dir.path(), "zara1", &sgan_pooling_file())?;
+    let mut cfg = test_config(dir.path());
+    cfg.workers = 1;
+    cfg.max_batch = 1;
+    let mut server = start_server(cfg).await?;
+
+    const N: usize = 12;
+    let mut tasks = tokio::task::JoinSet::new();
+    for i in 0..N {
+        let client = server.client.clone();
+        let snapshot = crowd_with(&format!("drain-{i}"), 32, 20, Some(i as u64), None);
+        tasks.spawn(async move {
+            let bytes = Codec::Bincode.encode(&snapshot)?;
+            let replies = client
+                .get(neurosym_proto::keys::predict("zara1"))
+                .payload(bytes)
+                .encoding(Codec::Bincode.encoding())
+                .consolidation(zenoh::query::ConsolidationMode::None)
+                .timeout(std::time::Duration::from_secs(15))
+                .await
+                .map_err(|e| anyhow::anyhow!("{e}"))?;
+            let mut answers = Vec::new();
+            while let Ok(reply) = replies.recv_async().await {
+                answers.push(reply.result().is_ok());
+            }
+            anyhow::Ok(answers)
+        });
+    }
+    // Wait until every query is in the server (answered, queued, or the one in the worker).
+    let depth = eventually("all queries accepted", || async {
+        let stats = server.stats().await?;
+        let seen = stats.requests.total() + u64::from(stats.queue_depth);
+        Ok((seen + 1 >= N as u64).then_some(stats.queue_depth))
+    })
+    .await?;
+    assert!(
+        depth >= 1,
+        "the queue had drained before the signal; nothing left to test"
+    );
+    server.trigger_shutdown();
+    let mut ok = 0;
+    while let Some(done) = within("the drained replies", tasks.join_next()).await? {
+        let answers = done??;
+        assert_eq!(answers.len(), 1, "exactly one reply per query");
+        ok += usize::from(answers[0]);
+    }
+    assert_eq!(
+        ok, N,
+        "every accepted query got a forecast (queue depth at the signal: {depth})"
+    );
+    server.stop().await
+}
