@@ -104,15 +104,18 @@ impl Adam {
             let Some(g) = grads.get(var.as_tensor()) else {
                 continue;
             };
-            let g = if scale < 1.0 { (g * scale)? } else { g.clone() };
+            // Gradients carry the op graph of the step that produced them; detach so the moments kept
+            // across steps do not hold every past step's graph (and its activations) alive.
+            let g = g.detach();
+            let g = if scale < 1.0 { (g * scale)? } else { g };
             let new_m = ((&*m * beta1)? + (&g * (1.0 - beta1))?)?;
             let new_v = ((&*v * beta2)? + (g.sqr()? * (1.0 - beta2))?)?;
             // p -= lr * m_hat / (sqrt(v_hat) + eps), m_hat = m / bc1, v_hat = v / bc2 (torch.optim.Adam).
             let denom = ((&new_v / bc2)?.sqrt()? + eps)?;
             let update = ((&new_m / bc1)? / denom)?;
             var.set(&var.as_tensor().sub(&(update * lr)?)?)?;
-            *m = new_m;
-            *v = new_v;
+            *m = new_m.detach();
+            *v = new_v.detach();
         }
         Ok(norm)
     }
