@@ -1,0 +1,184 @@
+//! `neurosym models`, `neurosym health` and `neurosym stats`: the control queries, printed as
+//! short tables or as the JSON replies.
+
+use std::io::{self, Write};
+
+use clap::Args;
+use neurosym_proto::{Codec, Health, LatencySummary, ModelList, Stats};
+use serde::Serialize;
+
+use super::online::{ConnectArgs, OutputFormat};
+
+/// Arguments of `neurosym models` and `neurosym health`.
+#[derive(Debug, Clone, Args)]
+pub struct ControlArgs {
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = OutputFormat::Table)]
+    pub format: OutputFormat,
+    /// Connection flags.
+    #[command(flatten)]
+    pub connect: ConnectArgs,
+}
+
+/// Arguments of `neurosym stats`.
+#[derive(Debug, Clone, Args)]
+pub struct StatsArgs {
+    /// The replica's zenoh id [default: every replica that answers].
+    #[arg(long)]
+    pub zid: Option<String>,
+    /// Format and connection flags.
+    #[command(flatten)]
+    pub control: ControlArgs,
+}
+
+fn write_json<T: Serialize>(value: &T, mut out: impl Write) -> io::Result<()> {
+    serde_json::to_writer_pretty(&mut out, value)?;
+    writeln!(out)
+}
+
+/// Writes a model list as a table: one line per model, then the rejected files.
+pub fn write_models(list: &ModelList, mut out: impl Write) -> io::Result<()> {
+    writeln!(
+        out,
+        "{:<24} {:<12} {:<16} {:>4} {:>4} {:>6}  aliases",
+        "model", "version", "architecture", "obs", "pred", "step"
+    )?;
+    for m in &list.models {
+        writeln!(
+            out,
+            "{:<24} {:<12} {:<16} {:>4} {:>4} {:>6}  {}",
+            m.name,
+            m.version,
+            m.architecture,
+            m.obs_len,
+            m.pred_len,
+            m.time_step,
+            m.aliases.join(", ")
+        )?;
+    }
+    for r in &list.rejected {
+        writeln!(out, "rejected {}: {}", r.file, r.reason)?;
+    }
+    Ok(())
+}
+
+/// Writes replica healths as a table, one line per replica.
+pub fn write_health(replicas: &[Health], mut out: impl Write) -> io::Result<()> {
+    writeln!(
+        out,
+        "{:<34} {:<9} {:>10} {:>6} {:>11} {:>7}",
+        "replica", "status", "uptime s", "models", "queue", "workers"
+    )?;
+    for h in replicas {
+        let status = serde_json::to_value(h.status)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_owned))
+            .unwrap_or_default();
+        writeln!(
+            out,
+            "{:<34} {:<9} {:>10.1} {:>6} {:>11} {:>7}",
+            h.zid,
+            status,
+            h.uptime_s,
+            h.models,
+            format!("{}/{}", h.queue_depth, h.queue_capacity),
+            h.workers
+        )?;
+    }
+    Ok(())
+}
+
+fn summary(l: &LatencySummary) -> String {
+    format!(
+        "p50 {} p99 {} max {} µs (n {})",
+        l.p50, l.p99, l.max, l.count
+    )
+}
+
+/// Writes replica stats, a few lines per replica.
+pub fn write_stats(replicas: &[Stats], mut out: impl Write) -> io::Result<()> {
+    for s in replicas {
+        let r = &s.requests;
+        let sizes: u64 = s
+            .batch_size_hist
+            .iter()
+            .map(|(size, n)| *size as u64 * n)
+            .sum();
+        let mean_batch = if s.batches > 0 {
+            sizes as f64 / s.batches as f64
+        } else {
+            0.0
+        };
+        writeln!(
+            out,
+            "replica {} (up {:.1} s): {} requests, {} ok; queue {}/{}; {} batches, mean size {:.2}",
+            s.zid,
+            s.uptime_s,
+            r.total(),
+            r.ok,
+            s.queue_depth,
+            s.queue_capacity,
+            s.batches,
+            mean_batch
+        )?;
+        let errors = [
+            ("bad_request", r.bad_request),
+            ("unknown_model", r.unknown_model),
+            ("overloaded", r.overloaded),
+            ("internal", r.internal),
+            ("unsupported_version", r.unsupported_version),
+            ("payload_too_large", r.payload_too_large),
+            ("shutting_down", r.shutting_down),
+        ];
+        let errors: Vec<String> = errors
+            .iter()
+            .filter(|(_, n)| *n > 0)
+            .map(|(code, n)| format!("{code} {n}"))
+            .collect();
+        if !errors.is_empty() {
+            writeln!(out, "  errors: {}", errors.join(", "))?;
+        }
+        writeln!(out, "  latency   {}", summary(&s.latency_us))?;
+        writeln!(out, "  queue     {}", summary(&s.queue_us))?;
+        writeln!(out, "  inference {}", summary(&s.inference_us))?;
+    }
+    Ok(())
+}
+
+/// `neurosym models`.
+pub async fn models(args: &ControlArgs, mut out: impl Write) -> anyhow::Result<u8> {
+    let client = args.connect.connect(Codec::Json, false).await?;
+    let list = client.models().await?;
+    match args.format {
+        OutputFormat::Table => write_models(&list, &mut out)?,
+        OutputFormat::Json => write_json(&list, &mut out)?,
+    }
+    Ok(0)
+}
+
+/// `neurosym health`: every replica that answers within the timeout.
+pub async fn health(args: &ControlArgs, mut out: impl Write) -> anyhow::Result<u8> {
+    let client = args.connect.connect(Codec::Json, false).await?;
+    let mut replicas = client.health().await?;
+    replicas.sort_by(|a, b| a.zid.cmp(&b.zid));
+    match args.format {
+        OutputFormat::Table => write_health(&replicas, &mut out)?,
+        OutputFormat::Json => write_json(&replicas, &mut out)?,
+    }
+    Ok(0)
+}
+
+/// `neurosym stats`: one replica (`--zid`) or every replica that answers.
+pub async fn stats(args: &StatsArgs, mut out: impl Write) -> anyhow::Result<u8> {
+    let client = args.control.connect.connect(Codec::Json, false).await?;
+    let mut replicas = match &args.zid {
+        Some(zid) => vec![client.stats(zid).await?],
+        None => client.stats_all().await?,
+    };
+    replicas.sort_by(|a, b| a.zid.cmp(&b.zid));
+    match args.control.format {
+        OutputFormat::Table => write_stats(&replicas, &mut out)?,
+        OutputFormat::Json => write_json(&replicas, &mut out)?,
+    }
+    Ok(0)
+}

@@ -1,0 +1,374 @@
+//! `Client`: the typed async client of the forecast service over one zenoh session.
+//!
+//! Predict queries go to one replica at a time, in turn, through the per-replica keys of the
+//! replicas found by [`Discovery`]; with none known they go to the shared key. A query that
+//! times out, finds its replica gone, or is answered `overloaded` / `shutting_down`, is sent
+//! once more to another replica (the retry budget is [`ClientOptions::retries`]).
+//!
+//! Every query uses `ConsolidationMode::None`, so the reply is handed over the moment it
+//! arrives instead of when the query completes (anchors §5), and takes the first reply: the
+//! server sends exactly one.
+
+use std::sync::Arc;
+use std::time::Duration;
+
+use neurosym_proto::{
+    Codec, DecodeLimits, ErrorReply, Forecast, Health, Message, ModelList, Snapshot, Stats, keys,
+};
+use tracing::{debug, instrument};
+use zenoh::bytes::{Encoding, ZBytes};
+use zenoh::handlers::FifoChannelHandler;
+use zenoh::query::{ConsolidationMode, QueryTarget, Reply, ReplyError};
+
+use crate::discovery::Discovery;
+use crate::error::{ClientError, Result};
+use crate::options::ClientOptions;
+
+/// Extra wait past the query timeout before the client gives up on zenoh's own timeout reply.
+const TIMEOUT_GRACE: Duration = Duration::from_millis(200);
+
+/// Where one predict attempt is sent.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub enum Target {
+    /// One replica, through `neurosym/v1/replica/<zid>/predict/<model>`.
+    Replica(String),
+    /// Any replica, through `neurosym/v1/predict/<model>` (zenoh picks the nearest).
+    Shared,
+}
+
+impl Target {
+    /// The predict key of `model` at this target.
+    pub fn key(&self, model: &str) -> String {
+        match self {
+            Target::Replica(zid) => keys::replica_predict(zid, model),
+            Target::Shared => keys::predict(model),
+        }
+    }
+}
+
+/// A client of the forecast service. Cheap to clone: clones share the session and the replica
+/// set, so one client can serve many concurrent tasks.
+#[derive(Debug, Clone)]
+pub struct Client {
+    inner: Arc<Inner>,
+}
+
+#[derive(Debug)]
+struct Inner {
+    session: zenoh::Session,
+    opts: ClientOptions,
+    limits: DecodeLimits,
+    discovery: Option<Discovery>,
+}
+
+impl Client {
+    /// A client over an open session. With [`ClientOptions::discovery`] it subscribes to the
+    /// replicas' liveliness tokens; the replicas alive now are known shortly after this
+    /// returns ([`Client::wait_for_replicas`]), and until then predicts use the shared key.
+    pub async fn new(session: zenoh::Session, opts: ClientOptions) -> Result<Self> {
+        let discovery = if opts.discovery {
+            Some(Discovery::start(&session).await?)
+        } else {
+            None
+        };
+        Ok(Self {
+            inner: Arc::new(Inner {
+                limits: DecodeLimits::new(opts.max_reply_bytes),
+                session,
+                opts,
+                discovery,
+            }),
+        })
+    }
+
+    /// Opens a zenoh session with `config`, then [`Client::new`].
+    pub async fn connect(config: zenoh::Config, opts: ClientOptions) -> Result<Self> {
+        let session = zenoh::open(config)
+            .await
+            .map_err(|e| ClientError::zenoh("opening the zenoh session", e))?;
+        Self::new(session, opts).await
+    }
+
+    /// The zenoh session.
+    pub fn session(&self) -> &zenoh::Session {
+        &self.inner.session
+    }
+
+    /// The options the client was made with.
+    pub fn options(&self) -> &ClientOptions {
+        &self.inner.opts
+    }
+
+    /// The zenoh ids of the replicas known now (empty without discovery).
+    pub fn replicas(&self) -> Vec<String> {
+        self.inner
+            .discovery
+            .as_ref()
+            .map(Discovery::replicas)
+            .unwrap_or_default()
+    }
+
+    /// Waits until at least `n` replicas are known or `timeout` passes; returns how many are
+    /// known (0 at once without discovery).
+    pub async fn wait_for_replicas(&self, n: usize, timeout: Duration) -> usize {
+        match &self.inner.discovery {
+            Some(discovery) => discovery.wait_for(n, timeout).await,
+            None => 0,
+        }
+    }
+
+    /// Closes the session (for every clone of this client and of the session).
+    pub async fn close(self) -> Result<()> {
+        self.inner
+            .session
+            .close()
+            .await
+            .map_err(|e| ClientError::zenoh("closing the zenoh session", e))
+    }
+
+    /// Forecasts `snapshot` with `model` (a model name, an alias, or
+    /// [`keys::DEFAULT_MODEL`]), spreading over the replicas and retrying on another one as
+    /// described in the module docs.
+    #[instrument(level = "debug", skip_all, fields(model = %model, request_id = %snapshot.request_id))]
+    pub async fn predict(&self, snapshot: &Snapshot, model: &str) -> Result<Forecast> {
+        check_model(model)?;
+        // Encoded once: a retry sends the very same bytes.
+        let payload = ZBytes::from(self.inner.opts.codec.encode(snapshot)?);
+        let mut tried: Vec<String> = Vec::new();
+        let mut target = self.pick(&tried);
+        let mut retries_left = self.inner.opts.retries;
+        loop {
+            let err = match self.attempt(&target, model, &payload).await {
+                Ok(forecast) => return Ok(forecast),
+                Err(err) => err,
+            };
+            if retries_left == 0 || !err.is_retryable_elsewhere() {
+                return Err(err);
+            }
+            if let Target::Replica(zid) = &target {
+                tried.push(zid.clone());
+            }
+            let next = match self.pick(&tried) {
+                Target::Shared if target == Target::Shared => return Err(err),
+                // No other replica known: only a replica that has gone (no reply at all) is
+                // worth the shared key, which may reach one not discovered yet. A timeout or
+                // an overload there would most likely hit the same server again.
+                Target::Shared if !matches!(err, ClientError::NoReply { .. }) => return Err(err),
+                next => next,
+            };
+            debug!(cause = %err, from = ?target, to = ?next, "retrying the predict elsewhere");
+            retries_left -= 1;
+            target = next;
+        }
+    }
+
+    /// One predict attempt at `target`, without retry.
+    pub async fn predict_on(
+        &self,
+        target: &Target,
+        snapshot: &Snapshot,
+        model: &str,
+    ) -> Result<Forecast> {
+        check_model(model)?;
+        let payload = ZBytes::from(self.inner.opts.codec.encode(snapshot)?);
+        self.attempt(target, model, &payload).await
+    }
+
+    /// The models served (`neurosym/v1/models`): the first replica's answer (replicas are
+    /// expected to serve the same models folder).
+    pub async fn models(&self) -> Result<ModelList> {
+        let mut lists = self.control::<ModelList>(keys::MODELS, true).await?;
+        lists.pop().ok_or_else(|| ClientError::NoReply {
+            key: keys::MODELS.to_string(),
+        })
+    }
+
+    /// The health of every replica that answers within the timeout (`neurosym/v1/health`).
+    pub async fn health(&self) -> Result<Vec<Health>> {
+        self.control::<Health>(keys::HEALTH, false).await
+    }
+
+    /// The stats of one replica (`neurosym/v1/stats/<zid>`).
+    pub async fn stats(&self, zid: &str) -> Result<Stats> {
+        let key = keys::stats(zid);
+        let mut stats = self.control::<Stats>(&key, true).await?;
+        stats.pop().ok_or(ClientError::NoReply { key })
+    }
+
+    /// The stats of every replica that answers within the timeout (`neurosym/v1/stats/*`).
+    pub async fn stats_all(&self) -> Result<Vec<Stats>> {
+        self.control::<Stats>(keys::STATS_ANY, false).await
+    }
+
+    /// The target of the next attempt: the next replica in turn not yet tried, else the
+    /// shared key.
+    fn pick(&self, tried: &[String]) -> Target {
+        self.inner
+            .discovery
+            .as_ref()
+            .and_then(|d| d.next(tried))
+            .map_or(Target::Shared, Target::Replica)
+    }
+
+    async fn attempt(&self, target: &Target, model: &str, payload: &ZBytes) -> Result<Forecast> {
+        let key = target.key(model);
+        let codec = self.inner.opts.codec;
+        let replies = self
+            .query(
+                &key,
+                Some((payload.clone(), codec)),
+                QueryTarget::BestMatching,
+            )
+            .await?;
+        let reply = self.first_reply(&key, &replies).await?;
+        self.decode_reply::<Forecast>(&key, reply, codec)
+    }
+
+    /// A JSON control query; with `first`, returns after the first good reply.
+    async fn control<T: Message>(&self, key: &str, first: bool) -> Result<Vec<T>> {
+        let replies = self.query(key, None, QueryTarget::All).await?;
+        let mut answers = Vec::new();
+        let mut failure = None;
+        let deadline = tokio::time::Instant::now() + self.inner.opts.timeout + TIMEOUT_GRACE;
+        loop {
+            let reply = match tokio::time::timeout_at(deadline, replies.recv_async()).await {
+                Ok(Ok(reply)) => reply,
+                // The query is complete (every queryable answered), or it is time.
+                Ok(Err(_)) | Err(_) => break,
+            };
+            match self.decode_reply::<T>(key, reply, Codec::Json) {
+                Ok(answer) => {
+                    answers.push(answer);
+                    if first {
+                        break;
+                    }
+                }
+                // zenoh's own timeout reply closes a query on which some replies came in.
+                Err(ClientError::Timeout { .. }) if !answers.is_empty() => break,
+                Err(err) => failure = Some(err),
+            }
+        }
+        match (answers.is_empty(), failure) {
+            (false, _) => Ok(answers),
+            (true, Some(err)) => Err(err),
+            (true, None) => Err(ClientError::NoReply {
+                key: key.to_string(),
+            }),
+        }
+    }
+
+    async fn query(
+        &self,
+        key: &str,
+        payload: Option<(ZBytes, Codec)>,
+        target: QueryTarget,
+    ) -> Result<FifoChannelHandler<Reply>> {
+        let mut get = self
+            .inner
+            .session
+            .get(key)
+            .consolidation(ConsolidationMode::None)
+            .target(target)
+            .timeout(self.inner.opts.timeout);
+        if let Some((payload, codec)) = payload {
+            get = get
+                .payload(payload)
+                .encoding(Encoding::from(codec.encoding()));
+        }
+        get.await
+            .map_err(|e| ClientError::zenoh(format!("sending a query on {key}"), e))
+    }
+
+    /// The first reply of a query that expects exactly one.
+    async fn first_reply(&self, key: &str, replies: &FifoChannelHandler<Reply>) -> Result<Reply> {
+        let timeout = self.inner.opts.timeout;
+        match tokio::time::timeout(timeout + TIMEOUT_GRACE, replies.recv_async()).await {
+            Ok(Ok(reply)) => Ok(reply),
+            Ok(Err(_)) => Err(ClientError::NoReply {
+                key: key.to_string(),
+            }),
+            Err(_) => Err(ClientError::Timeout {
+                key: key.to_string(),
+                timeout,
+            }),
+        }
+    }
+
+    /// Decodes a reply as `T` (in its own encoding, else `fallback`), or its error.
+    fn decode_reply<T: Message>(&self, key: &str, reply: Reply, fallback: Codec) -> Result<T> {
+        match reply.into_result() {
+            Ok(sample) => {
+                let codec =
+                    Codec::from_encoding(&sample.encoding().to_string()).unwrap_or(fallback);
+                codec
+                    .decode::<T>(&sample.payload().to_bytes(), &self.inner.limits)
+                    .map_err(|source| ClientError::Decode {
+                        key: key.to_string(),
+                        what: T::NAME,
+                        source,
+                    })
+            }
+            Err(err) => Err(self.reply_error(key, &err)),
+        }
+    }
+
+    /// The typed error of an error reply: a neurosym `ErrorReply`, zenoh's own timeout, or
+    /// something foreign.
+    fn reply_error(&self, key: &str, err: &ReplyError) -> ClientError {
+        let bytes = err.payload().to_bytes();
+        match Codec::from_encoding(&err.encoding().to_string()) {
+            Some(codec) => match codec.decode::<ErrorReply>(&bytes, &self.inner.limits) {
+                Ok(reply) => ClientError::Server {
+                    code: reply.code,
+                    message: reply.message,
+                    request_id: reply.request_id,
+                },
+                Err(source) => ClientError::Decode {
+                    key: key.to_string(),
+                    what: ErrorReply::NAME,
+                    source,
+                },
+            },
+            // zenoh answers a query that ran out of time with this `zenoh/string` error.
+            None if bytes.as_ref() == b"Timeout" => ClientError::Timeout {
+                key: key.to_string(),
+                timeout: self.inner.opts.timeout,
+            },
+            None => ClientError::Foreign {
+                key: key.to_string(),
+                message: String::from_utf8_lossy(&bytes).into_owned(),
+            },
+        }
+    }
+}
+
+fn check_model(model: &str) -> Result<()> {
+    if keys::valid_model_name(model) {
+        Ok(())
+    } else {
+        Err(ClientError::InvalidModel {
+            name: model.to_string(),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn targets_build_the_proto_keys() {
+        assert_eq!(Target::Shared.key("cv"), "neurosym/v1/predict/cv");
+        assert_eq!(
+            Target::Replica("ab12".into()).key("default"),
+            "neurosym/v1/replica/ab12/predict/default"
+        );
+        assert!(check_model("cv").is_ok());
+        for bad in ["", "a/b", "*", "m?x"] {
+            assert!(
+                matches!(check_model(bad), Err(ClientError::InvalidModel { .. })),
+                "{bad:?}"
+            );
+        }
+    }
+}

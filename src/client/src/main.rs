@@ -1,0 +1,92 @@
+//! `neurosym`: the NeuroSyM command-line client. The subcommands' logic lives in
+//! `neurosym_client::cli` and `neurosym_client::load`; this file parses, dispatches and maps
+//! failures to exit codes (0 ok, 1 a server error reply, 2 usage, I/O or connection errors).
+
+use std::io;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use tracing_subscriber::EnvFilter;
+
+use neurosym_client::{ClientError, cli, load};
+
+/// NeuroSyM command-line client.
+#[derive(Parser)]
+#[command(name = "neurosym", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Label pairs of tracks with QTC states: JSON Lines on stdin, one JSON line per pair out.
+    Qtc(cli::qtc::QtcArgs),
+    /// Print the conceptual neighbourhood (neighbours, count, alpha) of a calculus.
+    Cnd(cli::cnd::CndArgs),
+    /// Forecast a scene file (a JSON Snapshot) with a running server.
+    Predict(cli::predict::PredictArgs),
+    /// List the models the servers serve.
+    Models(cli::control::ControlArgs),
+    /// Show the health of every server replica.
+    Health(cli::control::ControlArgs),
+    /// Show the counters and latencies of one or every server replica.
+    Stats(cli::control::StatsArgs),
+    /// Load-test a server: open loop (--rate) or closed loop (--concurrency).
+    Load(Box<load::LoadArgs>),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let stdout = io::stdout().lock();
+    let result = match &cli.command {
+        Command::Qtc(args) => cli::qtc::run(args, io::stdin().lock(), stdout),
+        Command::Cnd(args) => cli::cnd::run(args, stdout),
+        online => run_online(online, stdout),
+    };
+    match result {
+        Ok(code) => ExitCode::from(code),
+        // A closed pipe (`| head`) is not an error (ripgrep's convention).
+        Err(e)
+            if e.downcast_ref::<io::Error>()
+                .is_some_and(|e| e.kind() == io::ErrorKind::BrokenPipe) =>
+        {
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("neurosym: {e:#}");
+            let server_said_no = e.chain().any(|c| {
+                matches!(
+                    c.downcast_ref::<ClientError>(),
+                    Some(ClientError::Server { .. })
+                )
+            });
+            ExitCode::from(if server_said_no { 1 } else { 2 })
+        }
+    }
+}
+
+/// Runs a subcommand that talks to a server, on a tokio runtime of its own.
+fn run_online(command: &Command, out: impl io::Write) -> anyhow::Result<u8> {
+    let filter =
+        EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("warn,zenoh=error"));
+    tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(io::stderr)
+        .init();
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()?;
+    runtime.block_on(async {
+        match command {
+            Command::Predict(args) => cli::predict::run(args, out).await,
+            Command::Models(args) => cli::control::models(args, out).await,
+            Command::Health(args) => cli::control::health(args, out).await,
+            Command::Stats(args) => cli::control::stats(args, out).await,
+            Command::Load(args) => load::run(args, out).await,
+            Command::Qtc(_) | Command::Cnd(_) => {
+                unreachable!("offline commands run without a runtime")
+            }
+        }
+    })
+}

@@ -1,0 +1,191 @@
+//! The `neurosym` binary against an in-process server: `predict` (table, JSON, exit codes),
+//! `models`, `health`, `stats`, and a short `load` run; and `load` with no server.
+
+#![allow(clippy::unwrap_used)]
+
+mod support;
+
+use neurosym_proto::{Codec, Forecast};
+use support::{neurosym, start_server, zenoh_flags};
+
+type TestResult = anyhow::Result<()>;
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+async fn run(args: &[&str], endpoint: &str) -> anyhow::Result<std::process::Output> {
+    let flags = zenoh_flags(endpoint);
+    let mut all: Vec<&str> = args.to_vec();
+    all.extend(flags.iter().map(String::as_str));
+    neurosym(&all).await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn predict_prints_forecasts_and_maps_exit_codes() -> TestResult {
+    let server = start_server().await?;
+    let ep = server.endpoint.clone();
+    let out = run(&["predict", "--scene", "examples/scene-crossing.json"], &ep).await?;
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let table = text(&out.stdout);
+    assert!(
+        table.starts_with("forecast crossing-1 by cv 1: 12 steps of 0.4 s, 20 sample(s)"),
+        "{table}"
+    );
+    for agent in ["ped-east", "ped-north", "ped-waiting", "ped-west"] {
+        assert!(table.contains(agent), "{table}");
+    }
+    let out = run(
+        &[
+            "predict",
+            "--scene",
+            "examples/scene-short-history.json",
+            "--codec",
+            "json",
+            "--format",
+            "json",
+            "--samples",
+            "3",
+            "--horizon",
+            "4",
+            "--seed",
+            "9",
+        ],
+        &ep,
+    )
+    .await?;
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let forecast: Forecast = Codec::Json.decode(&out.stdout, &Default::default())?;
+    assert_eq!(forecast.horizon, 4);
+    assert_eq!(forecast.agents[0].samples.len(), 3);
+    assert!(forecast.warnings.iter().any(|w| w.code == "short_history"));
+    // A server error reply: exit 1, and the server's message.
+    let out = run(
+        &[
+            "predict",
+            "--scene",
+            "examples/scene-crossing.json",
+            "--model",
+            "nosuch",
+        ],
+        &ep,
+    )
+    .await?;
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        text(&out.stderr).contains("unknown_model"),
+        "{}",
+        text(&out.stderr)
+    );
+    // A missing file: exit 2.
+    let out = run(&["predict", "--scene", "examples/no-such-scene.json"], &ep).await?;
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        text(&out.stderr).contains("no-such-scene.json"),
+        "{}",
+        text(&out.stderr)
+    );
+    server.stop().await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn control_commands_print_the_replicas() -> TestResult {
+    let server = start_server().await?;
+    let ep = server.endpoint.clone();
+    let out = run(&["models"], &ep).await?;
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stdout).lines().any(|l| l.starts_with("cv ")),
+        "{}",
+        text(&out.stdout)
+    );
+    let out = run(&["health", "--format", "json"], &ep).await?;
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let health: serde_json::Value = serde_json::from_slice(&out.stdout)?;
+    let zid = health[0]["zid"].as_str().unwrap().to_string();
+    assert_eq!(health[0]["status"], "ok");
+    let out = run(&["stats", "--zid", &zid], &ep).await?;
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stdout).starts_with(&format!("replica {zid}")),
+        "{}",
+        text(&out.stdout)
+    );
+    let out = run(&["stats", "--format", "json"], &ep).await?;
+    let all: serde_json::Value = serde_json::from_slice(&out.stdout)?;
+    assert_eq!(all.as_array().map(Vec::len), Some(1));
+    server.stop().await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn load_runs_a_bounded_closed_loop() -> TestResult {
+    let server = start_server().await?;
+    let out = run(
+        &[
+            "load",
+            "--concurrency",
+            "2",
+            "--requests",
+            "30",
+            "--duration",
+            "10",
+            "--warmup",
+            "0",
+            "--model",
+            "cv",
+            "--samples",
+            "5",
+            "--format",
+            "json",
+        ],
+        &server.endpoint,
+    )
+    .await?;
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout)?;
+    assert_eq!(report["sent"], 30);
+    assert_eq!(report["ok"], 30);
+    assert_eq!(report["run"]["mode"], "closed");
+    assert_eq!(report["server"]["requests"]["ok"], 30);
+    let out = run(
+        &[
+            "load",
+            "--rate",
+            "50",
+            "--duration",
+            "0.4",
+            "--warmup",
+            "0",
+            "--model",
+            "cv",
+        ],
+        &server.endpoint,
+    )
+    .await?;
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let table = text(&out.stdout);
+    assert!(table.contains("open loop at 50/s"), "{table}");
+    assert!(table.contains("sent 20, answered 20"), "{table}");
+    assert!(table.contains("errors: none"), "{table}");
+    server.stop().await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn load_without_a_server_fails_clearly() -> TestResult {
+    let nowhere = support::free_endpoint()?;
+    let out = run(&["load", "--duration", "1", "--warmup", "0"], &nowhere).await?;
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        text(&out.stderr).contains("no neurosym server found"),
+        "{}",
+        text(&out.stderr)
+    );
+    // Usage errors are exit 2 too, and the hard caps are enforced.
+    let out = neurosym(&["load", "--duration", "7200"]).await?;
+    assert_eq!(out.status.code(), Some(2));
+    let out = neurosym(&["load", "--requests", "20000000"]).await?;
+    assert_eq!(out.status.code(), Some(2));
+    let out = neurosym(&["load", "--rate", "10", "--concurrency", "2"]).await?;
+    assert_eq!(out.status.code(), Some(2));
+    Ok(())
+}

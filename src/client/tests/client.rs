@@ -1,0 +1,349 @@
+//! The client library against real in-process servers (and fake replicas) over loopback:
+//! predict in both codecs, typed error replies, control queries, round-robin spreading,
+//! dropping a vanished replica, and the retry rules.
+
+#![allow(clippy::unwrap_used)]
+
+mod support;
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use neurosym_client::{Client, ClientError, ClientOptions, Target};
+use neurosym_proto::{Codec, ErrorCode, ErrorReply, Snapshot, keys};
+use support::{client_for, eventually, peer_config, start_server, within};
+use zenoh::Wait;
+use zenoh::liveliness::LivelinessToken;
+use zenoh::query::Query;
+
+type TestResult = anyhow::Result<()>;
+
+fn crossing() -> anyhow::Result<Snapshot> {
+    let bytes = std::fs::read(support::repo_root().join("examples/scene-crossing.json"))?;
+    Ok(Codec::Json.decode(&bytes, &Default::default())?)
+}
+
+async fn ok_count(client: &Client, zid: &str) -> anyhow::Result<u64> {
+    Ok(within("stats", client.stats(zid)).await??.requests.ok)
+}
+
+/// The replica's `ok` count once it reaches `expected` (the server counts a reply just after
+/// sending it, so a stats query right after the reply may be a hair early), or the last seen.
+async fn ok_count_reaching(client: &Client, zid: &str, expected: u64) -> anyhow::Result<u64> {
+    let deadline = Instant::now() + Duration::from_secs(2);
+    loop {
+        let n = ok_count(client, zid).await?;
+        if n >= expected || Instant::now() > deadline {
+            return Ok(n);
+        }
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn predict_answers_in_both_codecs() -> TestResult {
+    let server = start_server().await?;
+    let scene = crossing()?;
+    let bincode = client_for(&[&server.endpoint], ClientOptions::default(), 1).await?;
+    let json = client_for(
+        &[&server.endpoint],
+        ClientOptions {
+            codec: Codec::Json,
+            ..ClientOptions::default()
+        },
+        1,
+    )
+    .await?;
+    let a = within("predict (bincode)", bincode.predict(&scene, "cv")).await??;
+    let b = within("predict (json)", json.predict(&scene, "default")).await??;
+    assert_eq!(a.request_id, "crossing-1");
+    assert_eq!(a.agents.len(), 4);
+    for agent in &a.agents {
+        assert_eq!(agent.samples.len(), 20);
+        assert!(agent.samples.iter().all(|s| s.len() == 12));
+    }
+    // Same request, same seed, same model: the same samples, whatever the codec.
+    assert_eq!(a.agents, b.agents);
+    server.stop().await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn server_errors_are_typed_and_not_retried() -> TestResult {
+    let server = start_server().await?;
+    let client = client_for(&[&server.endpoint], ClientOptions::default(), 1).await?;
+    let zid = client.replicas()[0].clone();
+    let scene = crossing()?;
+    match within("predict", client.predict(&scene, "no-such-model")).await? {
+        // Refused before the payload is decoded, so without the request id.
+        Err(ClientError::Server { code, .. }) => assert_eq!(code, ErrorCode::UnknownModel),
+        other => panic!("expected unknown_model, got {other:?}"),
+    }
+    let mut big = scene.clone();
+    big.options.samples = Some(100_000);
+    match within("predict", client.predict(&big, "cv")).await? {
+        Err(ClientError::Server {
+            code,
+            request_id,
+            message,
+        }) => {
+            assert_eq!(code, ErrorCode::BadRequest);
+            assert_eq!(request_id, "crossing-1");
+            assert!(message.contains("samples"), "{message}");
+        }
+        other => panic!("expected bad_request, got {other:?}"),
+    }
+    assert!(matches!(
+        client.predict(&scene, "a/b").await,
+        Err(ClientError::InvalidModel { .. })
+    ));
+    tokio::time::sleep(Duration::from_millis(50)).await;
+    let stats = within("stats", client.stats(&zid)).await??;
+    assert_eq!(stats.requests.unknown_model, 1);
+    assert_eq!(stats.requests.bad_request, 1, "a bad request is sent once");
+    server.stop().await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn control_queries_answer() -> TestResult {
+    let server = start_server().await?;
+    let client = client_for(&[&server.endpoint], ClientOptions::default(), 1).await?;
+    let zid = client.replicas()[0].clone();
+    let models = within("models", client.models()).await??;
+    assert!(models.models.iter().any(|m| m.name == "cv"), "{models:?}");
+    let health = within("health", client.health()).await??;
+    assert_eq!(health.len(), 1);
+    assert_eq!(health[0].zid, zid);
+    within("predict", client.predict(&crossing()?, "cv")).await??;
+    assert_eq!(ok_count_reaching(&client, &zid, 1).await?, 1);
+    let all = within("stats of all", client.stats_all()).await??;
+    assert_eq!(all.len(), 1);
+    assert_eq!(all[0].zid, zid);
+    assert!(matches!(
+        within("stats of nobody", client.stats("nobody")).await?,
+        Err(ClientError::NoReply { .. })
+    ));
+    server.stop().await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn predicts_spread_over_replicas_and_skip_a_stopped_one() -> TestResult {
+    let a = start_server().await?;
+    let b = start_server().await?;
+    let client = client_for(&[&a.endpoint, &b.endpoint], ClientOptions::default(), 2).await?;
+    let zids = client.replicas();
+    let scene = crossing()?;
+    for _ in 0..10 {
+        within("predict", client.predict(&scene, "cv")).await??;
+    }
+    assert_eq!(ok_count_reaching(&client, &zids[0], 5).await?, 5);
+    assert_eq!(ok_count_reaching(&client, &zids[1], 5).await?, 5);
+    // Both replicas answer a forecast on their own key.
+    for zid in &zids {
+        let target = Target::Replica(zid.clone());
+        within("predict_on", client.predict_on(&target, &scene, "cv")).await??;
+    }
+    // Stopping one withdraws its token: the client drops it and sends everything to the other.
+    let a_zid = {
+        let before = client.replicas();
+        a.stop().await?;
+        eventually("the stopped replica to be dropped", || {
+            client.replicas().len() == 1
+        })
+        .await?;
+        before
+            .into_iter()
+            .find(|z| !client.replicas().contains(z))
+            .unwrap()
+    };
+    let b_zid = client.replicas()[0].clone();
+    let before = ok_count_reaching(&client, &b_zid, 6).await?;
+    for _ in 0..4 {
+        within("predict", client.predict(&scene, "cv")).await??;
+    }
+    assert_eq!(
+        ok_count_reaching(&client, &b_zid, before + 4).await?,
+        before + 4
+    );
+    assert_ne!(a_zid, b_zid);
+    b.stop().await
+}
+
+/// How a fake replica answers predict queries on its replica key.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Fake {
+    /// Declares its token but no queryable (a replica that has just gone).
+    Vanished,
+    /// Keeps every query unanswered (a stalled replica).
+    Stalled,
+    /// Answers with this error code.
+    Refuses(ErrorCode),
+}
+
+/// A fake replica: its own session listening on a free port, a liveliness token, and,
+/// unless vanished, a queryable on its replica predict keys.
+struct FakeReplica {
+    session: zenoh::Session,
+    _token: LivelinessToken,
+    endpoint: String,
+    /// Queries it got.
+    hits: Arc<AtomicUsize>,
+    /// Queries it keeps unanswered (stalled mode).
+    held: Arc<Mutex<Vec<Query>>>,
+}
+
+async fn fake_replica(zid: &str, mode: Fake) -> anyhow::Result<FakeReplica> {
+    let endpoint = support::free_endpoint()?;
+    let session = within(
+        "the fake's session",
+        zenoh::open(peer_config(&[&endpoint], &[])?),
+    )
+    .await?
+    .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let hits = Arc::new(AtomicUsize::new(0));
+    let held: Arc<Mutex<Vec<Query>>> = Arc::default();
+    if mode != Fake::Vanished {
+        let (hits, held) = (hits.clone(), held.clone());
+        session
+            .declare_queryable(keys::replica_predict_any(zid))
+            .complete(true)
+            .callback(move |query: Query| {
+                hits.fetch_add(1, Ordering::SeqCst);
+                match mode {
+                    Fake::Refuses(code) => {
+                        let body = serde_json::to_vec(&ErrorReply::new("", code, "fake")).unwrap();
+                        query
+                            .reply_err(body)
+                            .encoding("application/json")
+                            .wait()
+                            .unwrap();
+                    }
+                    _ => held.lock().unwrap().push(query),
+                }
+            })
+            .background()
+            .await
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+    }
+    let token = session
+        .liveliness()
+        .declare_token(keys::alive(zid))
+        .await
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    Ok(FakeReplica {
+        session,
+        _token: token,
+        endpoint,
+        hits,
+        held,
+    })
+}
+
+/// Sends two predicts through a client that knows the real server and the fake (round robin
+/// sends at least one of the two to the fake first); returns their results and the fake's hits.
+async fn two_predicts(
+    mode: Fake,
+    opts: ClientOptions,
+) -> anyhow::Result<(Vec<Result<(), ClientError>>, usize, Duration)> {
+    let server = start_server().await?;
+    let fake = fake_replica("fakereplica", mode).await?;
+    let client = client_for(&[&server.endpoint, &fake.endpoint], opts, 2).await?;
+    let scene = crossing()?;
+    let start = Instant::now();
+    let mut results = Vec::new();
+    for _ in 0..2 {
+        results.push(
+            within("predict", client.predict(&scene, "cv"))
+                .await?
+                .map(|_| ()),
+        );
+    }
+    let elapsed = start.elapsed();
+    fake.held.lock().unwrap().clear();
+    let hits = fake.hits.load(Ordering::SeqCst);
+    fake.session
+        .close()
+        .await
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    server.stop().await?;
+    Ok((results, hits, elapsed))
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn vanished_replica_is_retried_on_another() -> TestResult {
+    let (results, _, _) = two_predicts(Fake::Vanished, ClientOptions::default()).await?;
+    assert!(results.iter().all(Result::is_ok), "{results:?}");
+    // Without the retry, the query that went to the vanished replica is lost.
+    let no_retry = ClientOptions {
+        retries: 0,
+        ..ClientOptions::default()
+    };
+    let (results, _, _) = two_predicts(Fake::Vanished, no_retry).await?;
+    assert!(
+        results
+            .iter()
+            .any(|r| matches!(r, Err(ClientError::NoReply { .. }))),
+        "{results:?}"
+    );
+    Ok(())
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn stalled_replica_times_out_and_is_retried_once() -> TestResult {
+    let opts = ClientOptions {
+        timeout: Duration::from_millis(300),
+        ..ClientOptions::default()
+    };
+    let (results, hits, elapsed) = two_predicts(Fake::Stalled, opts).await?;
+    assert!(results.iter().all(Result::is_ok), "{results:?}");
+    assert!(
+        (1..=2).contains(&hits),
+        "{hits} queries reached the stalled replica"
+    );
+    assert!(elapsed < Duration::from_secs(3), "{elapsed:?}");
+    Ok(())
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn overload_is_retried_but_bad_request_is_not() -> TestResult {
+    let (results, hits, _) = two_predicts(
+        Fake::Refuses(ErrorCode::Overloaded),
+        ClientOptions::default(),
+    )
+    .await?;
+    assert!(results.iter().all(Result::is_ok), "{results:?}");
+    assert!(hits >= 1);
+    let (results, hits, _) = two_predicts(
+        Fake::Refuses(ErrorCode::BadRequest),
+        ClientOptions::default(),
+    )
+    .await?;
+    let refused = results
+        .iter()
+        .filter(|r| matches!(r, Err(e) if e.code() == Some(ErrorCode::BadRequest)))
+        .count();
+    // Every query the fake refused came back refused: none was rescued by a retry.
+    assert!(refused >= 1, "{results:?}");
+    assert_eq!(refused, hits, "{results:?}");
+    Ok(())
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn no_server_means_no_reply_at_once() -> TestResult {
+    let nowhere = support::free_endpoint()?;
+    let client = within(
+        "the client session to open",
+        Client::connect(peer_config(&[], &[&nowhere])?, ClientOptions::default()),
+    )
+    .await??;
+    let start = Instant::now();
+    let err = within("predict", client.predict(&crossing()?, "cv"))
+        .await?
+        .unwrap_err();
+    assert!(matches!(err, ClientError::NoReply { .. }), "{err}");
+    assert!(
+        start.elapsed() < Duration::from_secs(1),
+        "no queryable: no wait"
+    );
+    Ok(())
+}
