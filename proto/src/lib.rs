@@ -6,9 +6,10 @@
 //! (JSON or bincode), and the reply uses the same one. Control queries ([`keys::MODELS`],
 //! [`keys::HEALTH`], [`keys::stats`]) are answered in JSON only.
 //!
-//! This crate holds types and bytes only: it does not depend on zenoh (the server hands the
-//! encoding string to [`Codec::detect`]) and does not check meaning (finite numbers,
-//! scene limits): the server does.
+//! This crate holds types and bytes only: by default it does not depend on zenoh (the server hands
+//! the encoding string to [`Codec::detect`]) and does not check meaning (finite numbers,
+//! scene limits): the server does. The optional feature `zenoh` adds `zenoh_args`, the connection
+//! flags every neurosym binary parses.
 //!
 //! # Layout
 //!
@@ -21,6 +22,7 @@
 //! - [`limits`]: [`DecodeLimits`], the memory guards applied while decoding.
 //! - [`keys`]: every key expression, with builders and parsers.
 //! - [`schema`]: the JSON Schemas checked in under `proto/schema/`.
+//! - `zenoh_args` (feature `zenoh`): `ZenohArgs`, zenoh's example flags, into a `zenoh::Config`.
 //!
 //! # Which codec carries what
 //!
@@ -43,6 +45,8 @@ pub mod model_info;
 pub mod schema;
 pub mod snapshot;
 pub mod stats;
+#[cfg(feature = "zenoh")]
+pub mod zenoh_args;
 
 pub use codec::{Codec, DecodeError, ENCODING_BINCODE, ENCODING_JSON, EncodeError};
 pub use error_reply::{ErrorCode, ErrorReply};

@@ -68,11 +68,10 @@ fn reference(name: &str) -> PathBuf {
 /// Writes `bytes` as `dir/<name>.safetensors` the way the trainer does: a `.tmp` file, then a
 /// rename, so the server never sees half a file.
 pub fn install_model(dir: &Path, name: &str, bytes: &[u8]) -> anyhow::Result<()> {
+    // The trainer's own writer: `<name>.safetensors.tmp`, fsync, rename.
     let target = dir.join(format!("{name}.safetensors"));
-    let tmp = dir.join(format!("{name}.safetensors.tmp"));
-    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, &target).with_context(|| format!("renaming to {}", target.display()))?;
-    Ok(())
+    neurosym_nets::model_file::write_atomically(&target, bytes)
+        .with_context(|| format!("writing {}", target.display()))
 }
 
 /// Copies a reference checkpoint into `dir` as `<name>.safetensors`.

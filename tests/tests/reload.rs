@@ -5,11 +5,13 @@
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
+use clap::Parser;
 use neurosym_e2e::{
     crowd_with, eventually, install_model, install_reference, sgan_plain_file, sgan_pooling_file,
     start_server, test_config, within,
 };
 use neurosym_proto::{Codec, ErrorCode, HealthStatus};
+use neurosym_train::trainer::{TrainArgs, train};
 
 type TestResult = anyhow::Result<()>;
 
@@ -196,5 +198,56 @@ async fn deleted_files_unload_but_default_and_cv_stay() -> TestResult {
         .expect_err("unloaded");
     assert_eq!(e.code, ErrorCode::UnknownModel);
     assert_eq!(server.stats_json().await?["model_reloads"]["unloaded"], 2);
+    server.stop().await
+}
+
+/// `neurosym-train train` arguments, parsed as on the command line.
+#[derive(Parser)]
+struct TrainCli {
+    #[command(flatten)]
+    args: TrainArgs,
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_model_the_trainer_writes_is_served_within_a_few_polls() -> TestResult {
+    let dir = tempfile::tempdir()?;
+    let run_dir = tempfile::tempdir()?;
+    let server = start_server(test_config(dir.path())).await?;
+    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/datasets");
+    let out = dir.path().join("trained.safetensors");
+    let argv = "train --arch neurosym-sgan --dataset zara1 --pred-len 8 --iterations 4 --batch-size 4 \
+                --best-k 2 --max-windows 16 --final-eval none --quiet";
+    let mut argv: Vec<std::ffi::OsString> = argv.split_whitespace().map(Into::into).collect();
+    argv.extend(["--out".into(), out.into_os_string()]);
+    argv.extend(["--run-dir".into(), run_dir.path().as_os_str().to_owned()]);
+    let mut args = TrainCli::try_parse_from(argv)?.args;
+    args.data_root = Some(data);
+    let outcome = tokio::task::spawn_blocking(move || train(&args)).await??;
+    let version = neurosym_nets::model_file::read_model_file(&outcome.out)?
+        .manifest
+        .version;
+    eventually("the trained model", || async {
+        let list = server.models().await?;
+        Ok(list
+            .models
+            .iter()
+            .any(|m| m.name == "trained" && m.version == version)
+            .then_some(()))
+    })
+    .await?;
+    let f = server
+        .predict(
+            "trained",
+            &crowd_with("trained", 3, 4, Some(1), None),
+            Codec::Bincode,
+        )
+        .await?
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    assert_eq!((f.model.name.as_str(), f.horizon), ("trained", 8));
+    assert!(
+        f.agents
+            .iter()
+            .all(|a| a.samples.iter().flatten().flatten().all(|v| v.is_finite()))
+    );
     server.stop().await
 }

@@ -17,7 +17,8 @@
 //!   [`ReplicaSet`], its round-robin rotation.
 //! - [`options`]: [`ClientOptions`]: codec, timeout, retries.
 //! - [`error`]: [`ClientError`], every failure as a typed variant.
-//! - [`zenoh_args`]: [`ZenohArgs`], zenoh's example flags, into a `zenoh::Config`.
+//! - [`zenoh_args`]: [`ZenohArgs`], zenoh's example flags, into a `zenoh::Config` (defined once, in
+//!   `neurosym-proto` behind its `zenoh` feature, and re-exported here).
 //! - [`cli`]: subcommands of the `neurosym` binary; `qtc` and `cnd` work offline, `predict`,
 //!   `models`, `health` and `stats` talk to a server.
 //! - [`load`]: `neurosym load`, the load tester (open and closed loop, HDR latency report).
@@ -28,7 +29,7 @@ pub mod discovery;
 pub mod error;
 pub mod load;
 pub mod options;
-pub mod zenoh_args;
+pub use neurosym_proto::zenoh_args;
 
 pub use client::{Client, Target};
 pub use discovery::{Discovery, ReplicaSet};

@@ -11,7 +11,8 @@
 //!
 //! - [`config`]: [`ServeConfig`], every setting, from a TOML file.
 //! - [`serve_args`]: [`ServeArgs`], the flags / `NEUROSYM_*` variables that override it.
-//! - [`zenoh_args`]: [`ZenohArgs`], zenoh's example flags, into a `zenoh::Config`.
+//! - [`zenoh_args`]: [`ZenohArgs`], zenoh's example flags, into a `zenoh::Config` (defined once, in
+//!   `neurosym-proto` behind its `zenoh` feature, and re-exported here).
 //! - [`service`]: [`run`]: session, queryables, liveliness token, orderly shutdown.
 //! - [`queue`]: [`BatchQueue`], bounded, non-blocking push, batch takes.
 //! - [`worker`]: inference threads: batch per model, one forward, reply.
@@ -48,7 +49,7 @@ pub mod shutdown;
 pub mod stats;
 pub mod watcher;
 pub mod worker;
-pub mod zenoh_args;
+pub use neurosym_proto::zenoh_args;
 
 pub use config::{ConfigError, CvConfig, Limits, ResampleConfig, ServeConfig};
 pub use error::ServeError;

@@ -1,8 +1,9 @@
-//! `ZenohArgs`: the zenoh session flags of zenoh's own examples (`CommonArgs`), flattened into
-//! every online subcommand, and their conversion into a `zenoh::Config`.
+//! `ZenohArgs` (feature `zenoh`): the zenoh session flags of zenoh's own examples (`CommonArgs`),
+//! flattened into the server and every online client subcommand, and their conversion into a
+//! `zenoh::Config`. One definition, so every binary reads the same flags the same way.
 //!
-//! Same flags and meaning as the server's: without flags the session is a peer with multicast
-//! scouting on, so a client and a server on one machine find each other with no configuration.
+//! Without flags the session is a peer with multicast scouting on, so a server and a client on
+//! one machine find each other with no configuration.
 //! Deployments pass `-m client -e tcp/<router>:7447`, or a JSON5 file (`-c`, or `ZENOH_CONFIG`).
 
 use std::path::PathBuf;
@@ -31,7 +32,7 @@ impl ZenohMode {
     }
 }
 
-/// The zenoh connection flags shared by the `neurosym` subcommands that talk to a server.
+/// The zenoh connection flags shared by `neurosym-server` and the `neurosym` subcommands.
 #[derive(Debug, Clone, Default, PartialEq, Eq, clap::Args)]
 pub struct ZenohArgs {
     /// A zenoh configuration file (JSON5); the other zenoh flags override it.
