@@ -96,3 +96,22 @@ pub struct LatencySummary {
     /// Number of values recorded.
     pub count: u64,
 }
+
+#[cfg(feature = "hdr")]
+impl From<&hdrhistogram::Histogram<u64>> for LatencySummary {
+    /// The quantiles of a histogram of microseconds (all zero when it is empty).
+    fn from(h: &hdrhistogram::Histogram<u64>) -> Self {
+        if h.is_empty() {
+            return Self::default();
+        }
+        Self {
+            p50: h.value_at_quantile(0.50),
+            p90: h.value_at_quantile(0.90),
+            p99: h.value_at_quantile(0.99),
+            p999: h.value_at_quantile(0.999),
+            max: h.max(),
+            mean: h.mean(),
+            count: h.len(),
+        }
+    }
+}

@@ -77,21 +77,6 @@ pub fn micros(d: Duration) -> u64 {
     u64::try_from(d.as_micros()).unwrap_or(u64::MAX)
 }
 
-fn summary(h: &Histogram<u64>) -> LatencySummary {
-    if h.is_empty() {
-        return LatencySummary::default();
-    }
-    LatencySummary {
-        p50: h.value_at_quantile(0.50),
-        p90: h.value_at_quantile(0.90),
-        p99: h.value_at_quantile(0.99),
-        p999: h.value_at_quantile(0.999),
-        max: h.max(),
-        mean: h.mean(),
-        count: h.len(),
-    }
-}
-
 fn outcome_index(code: Option<ErrorCode>) -> usize {
     match code {
         None => 0,
@@ -201,9 +186,9 @@ impl ServerStats {
                 .iter()
                 .map(|(s, c)| (*s, *c))
                 .collect(),
-            latency_us: summary(&lock(&self.latency)),
-            queue_us: summary(&lock(&self.queue)),
-            inference_us: summary(&lock(&self.inference)),
+            latency_us: LatencySummary::from(&*lock(&self.latency)),
+            queue_us: LatencySummary::from(&*lock(&self.queue)),
+            inference_us: LatencySummary::from(&*lock(&self.inference)),
             models,
         };
         StatsReply {

@@ -5,48 +5,15 @@ use std::collections::BTreeMap;
 use std::io::{self, Write};
 use std::time::Duration;
 
-use hdrhistogram::Histogram;
+use neurosym_proto::LatencySummary;
 use serde::Serialize;
 
 use super::recorder::Recorder;
 use super::server_side::ServerSide;
 
-/// Quantiles of a latency histogram, µs.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
-pub struct LatencyStats {
-    /// Median.
-    pub p50: u64,
-    /// 90th percentile.
-    pub p90: u64,
-    /// 99th percentile.
-    pub p99: u64,
-    /// 99.9th percentile.
-    pub p999: u64,
-    /// Largest value.
-    pub max: u64,
-    /// Mean.
-    pub mean: f64,
-    /// Number of values.
-    pub count: u64,
-}
-
-impl LatencyStats {
-    /// The quantiles of `h` (all zero when it is empty).
-    pub fn of(h: &Histogram<u64>) -> Self {
-        if h.is_empty() {
-            return Self::default();
-        }
-        Self {
-            p50: h.value_at_quantile(0.50),
-            p90: h.value_at_quantile(0.90),
-            p99: h.value_at_quantile(0.99),
-            p999: h.value_at_quantile(0.999),
-            max: h.max(),
-            mean: h.mean(),
-            count: h.len(),
-        }
-    }
-}
+/// Quantiles of a latency histogram, µs: the protocol's [`LatencySummary`], so the load tester's
+/// numbers and the server's `stats` read the same way (`LatencySummary::from(&histogram)`).
+pub type LatencyStats = LatencySummary;
 
 /// How the run was driven, echoed in the report.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -120,8 +87,8 @@ impl Report {
             ok: rec.ok,
             throughput_per_s: per_s(rec.answered()),
             ok_per_s: per_s(rec.ok),
-            latency_us: LatencyStats::of(&rec.latency),
-            send_lag_us: open.then(|| LatencyStats::of(&rec.send_lag)),
+            latency_us: LatencyStats::from(&rec.latency),
+            send_lag_us: open.then(|| LatencyStats::from(&rec.send_lag)),
             errors: rec.errors.clone(),
             server,
             run,
