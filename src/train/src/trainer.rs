@@ -346,13 +346,56 @@ fn validate_one_sample(
     ))
 }
 
-struct Models {
+/// Generator and discriminator with their variables and optimisers: the state one iteration updates.
+pub struct Models {
     g: Generator,
     d: Discriminator,
     g_vars: VarMap,
     d_vars: VarMap,
     opt_g: Adam,
     opt_d: Adam,
+}
+
+impl Models {
+    /// Builds G and D for `cfg` with SGAN's init drawn from `rng`, and their Adam optimisers.
+    pub fn new(cfg: &SganConfig, g_lr: f64, d_lr: f64, rng: &mut Rng) -> Result<Self> {
+        let dev = Device::Cpu;
+        let g_vars = VarMap::new();
+        let g = Generator::new(cfg, VarBuilder::from_varmap(&g_vars, DType::F32, &dev))?;
+        let d_vars = VarMap::new();
+        let d = Discriminator::new(cfg, VarBuilder::from_varmap(&d_vars, DType::F32, &dev))?;
+        reinit(&g_vars, rng)?;
+        reinit(&d_vars, rng)?;
+        let adam = |lr| AdamConfig {
+            lr,
+            ..AdamConfig::default()
+        };
+        let opt_g = Adam::new(named_vars(&g_vars)?, adam(g_lr))?;
+        let opt_d = Adam::new(named_vars(&d_vars)?, adam(d_lr))?;
+        Ok(Self {
+            g,
+            d,
+            g_vars,
+            d_vars,
+            opt_g,
+            opt_d,
+        })
+    }
+
+    /// One training iteration: a D step on `d_batch`, then a G step on `g_batch`; returns the
+    /// D loss and the G variety and adversarial losses.
+    pub fn iteration(
+        &mut self,
+        d_batch: &Batch,
+        g_batch: &Batch,
+        cfg: &SganConfig,
+        args: &TrainArgs,
+        rng: &mut Rng,
+    ) -> Result<(f64, f64, f64)> {
+        let d = d_step(self, d_batch, cfg, rng)?;
+        let (l2, adv) = g_step(self, g_batch, cfg, args, rng)?;
+        Ok((d, l2, adv))
+    }
 }
 
 /// Losses of one iteration.
@@ -584,34 +627,7 @@ pub fn train(args: &TrainArgs) -> Result<TrainOutcome> {
     // Models, init from the run RNG, optimisers.
     let dev = Device::Cpu;
     let mut rng = Rng::new(args.seed);
-    let g_vars = VarMap::new();
-    let g = Generator::new(&cfg, VarBuilder::from_varmap(&g_vars, DType::F32, &dev))?;
-    let d_vars = VarMap::new();
-    let d = Discriminator::new(&cfg, VarBuilder::from_varmap(&d_vars, DType::F32, &dev))?;
-    reinit(&g_vars, &mut rng)?;
-    reinit(&d_vars, &mut rng)?;
-    let opt_g = Adam::new(
-        named_vars(&g_vars)?,
-        AdamConfig {
-            lr: args.g_lr,
-            ..AdamConfig::default()
-        },
-    )?;
-    let opt_d = Adam::new(
-        named_vars(&d_vars)?,
-        AdamConfig {
-            lr: args.d_lr,
-            ..AdamConfig::default()
-        },
-    )?;
-    let mut m = Models {
-        g,
-        d,
-        g_vars,
-        d_vars,
-        opt_g,
-        opt_d,
-    };
+    let mut m = Models::new(&cfg, args.g_lr, args.d_lr, &mut rng)?;
     let mut meta = CheckpointMeta {
         args: args_json.clone(),
         iteration: 0,
