@@ -23,3 +23,18 @@ pub mod sgan;
 pub mod sgan_predictor;
 
 pub use error::{Error, Result};
+
+/// Makes candle's CPU math single-threaded unless the user chose otherwise: sets
+/// `RAYON_NUM_THREADS=1` when it is unset. The binaries call it first thing in `main`: the models
+/// are small and overhead-bound (parallelism comes from batching and from one worker or job per
+/// core), and single-threaded arithmetic is deterministic, so training runs resume bit-exactly.
+///
+/// Call it before any other thread exists: changing the environment while another thread may
+/// read it is unsound, which is the only reason this function needs `unsafe`.
+#[allow(unsafe_code)]
+pub fn default_single_threaded_math() {
+    if std::env::var_os("RAYON_NUM_THREADS").is_none() {
+        // SAFETY: documented precondition: called at the start of `main`, before any thread starts.
+        unsafe { std::env::set_var("RAYON_NUM_THREADS", "1") };
+    }
+}

@@ -17,19 +17,9 @@ struct Cli {
     zenoh: ZenohArgs,
 }
 
-/// One thread per forward: the workers are the parallelism (see the library docs). Must run
-/// before any other thread exists, which is why it is the first line of `main`.
-#[allow(unsafe_code)]
-fn single_threaded_math() {
-    if std::env::var_os("RAYON_NUM_THREADS").is_none() {
-        // SAFETY: called first thing in `main`, before the tokio runtime, zenoh or any other
-        // thread starts, so nothing can read the environment concurrently.
-        unsafe { std::env::set_var("RAYON_NUM_THREADS", "1") };
-    }
-}
-
 fn main() -> ExitCode {
-    single_threaded_math();
+    // Before any thread exists (see the function's docs).
+    neurosym_nets::default_single_threaded_math();
     let filter =
         EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info,zenoh=warn"));
     tracing_subscriber::fmt().with_env_filter(filter).init();

@@ -23,19 +23,9 @@ enum Command {
     QtcStats(qtc_stats::QtcStatsArgs),
 }
 
-/// candle on CPU is overhead-bound for these small models, and single-threaded math makes training
-/// runs bit-reproducible (and resumable to the same result): default `RAYON_NUM_THREADS` to 1.
-/// Setting the environment is only sound before any other thread exists, hence first in `main`.
-#[allow(unsafe_code)]
-fn single_threaded_math() {
-    if std::env::var_os("RAYON_NUM_THREADS").is_none() {
-        // SAFETY: called first thing in `main`, before any thread is spawned.
-        unsafe { std::env::set_var("RAYON_NUM_THREADS", "1") };
-    }
-}
-
 fn main() -> ExitCode {
-    single_threaded_math();
+    // Before any thread exists (see the function's docs).
+    neurosym_nets::default_single_threaded_math();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Eval(args) => eval::run(&args),

@@ -67,6 +67,19 @@ fn tensors(path: &Path) -> Result<HashMap<String, Vec<u8>>, Box<dyn std::error::
         .collect())
 }
 
+/// Resumes the run writing `resumed` and checks its tensors equal those of `uninterrupted`.
+fn resume_and_compare(resumed: &Path, uninterrupted: &Path) -> TestResult {
+    let mut c = train_cmd(resumed);
+    c.arg("--resume");
+    run_ok(c)?;
+    assert_eq!(
+        tensors(uninterrupted)?,
+        tensors(resumed)?,
+        "resumed model differs from the uninterrupted one"
+    );
+    Ok(())
+}
+
 fn run_ok(mut c: Command) -> TestResult {
     let out = c.output()?;
     assert!(
@@ -91,17 +104,7 @@ fn stopped_then_resumed_run_equals_uninterrupted_run() -> TestResult {
     let out = train_cmd(&b).output()?;
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("--resume"));
-    run_ok({
-        let mut c = train_cmd(&b);
-        c.arg("--resume");
-        c
-    })?;
-    assert_eq!(
-        tensors(&a)?,
-        tensors(&b)?,
-        "resumed model differs from the uninterrupted one"
-    );
-    Ok(())
+    resume_and_compare(&b, &a)
 }
 
 #[test]
@@ -123,17 +126,7 @@ fn killed_then_resumed_run_equals_uninterrupted_run() -> TestResult {
     }
     child.kill().ok();
     child.wait()?;
-    run_ok({
-        let mut c = train_cmd(&b);
-        c.arg("--resume");
-        c
-    })?;
-    assert_eq!(
-        tensors(&a)?,
-        tensors(&b)?,
-        "resumed model differs from the uninterrupted one"
-    );
-    Ok(())
+    resume_and_compare(&b, &a)
 }
 
 #[test]
