@@ -37,4 +37,22 @@ pub fn default_single_threaded_math() {
         // SAFETY: documented precondition: called at the start of `main`, before any thread starts.
         unsafe { std::env::set_var("RAYON_NUM_THREADS", "1") };
     }
+    keep_freed_memory();
+}
+
+/// Tells glibc's allocator to keep freed memory in the process for reuse: no `mmap` per large
+/// block and no trimming of the heap. Candle allocates a fresh buffer for every tensor; a training
+/// iteration creates and frees tensors of tens to hundreds of MB (the pair tensors of pooling), and
+/// with glibc's defaults each one is a new `mmap` whose pages the kernel faults in and zeroes: that
+/// was a third of a training iteration (docs/training.md, "Memory allocator"). The price is that
+/// the process's resident size stays at its peak. A no-op on other C libraries.
+#[allow(unsafe_code)]
+pub fn keep_freed_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt only changes allocator parameters; it is thread-safe in glibc.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_MAX, 0);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, i32::MAX);
+        libc::mallopt(libc::M_TOP_PAD, 64 << 20);
+    }
 }

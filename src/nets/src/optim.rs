@@ -90,6 +90,29 @@ impl Adam {
             Some(max) if max > 0.0 => (max / (norm + 1e-6)).min(1.0),
             _ => 1.0,
         };
+        self.update(|var| {
+            let Some(g) = grads.get(var.as_tensor()) else {
+                return Ok(None);
+            };
+            // Gradients carry the op graph of the step that produced them; detach so the moments
+            // kept across steps do not hold every past step's graph (and its activations) alive.
+            let g = g.detach();
+            Ok(Some(if scale < 1.0 { (g * scale)? } else { g }))
+        })?;
+        Ok(norm)
+    }
+
+    /// The step [`Adam::step`] takes when every gradient is zero, without materialising them:
+    /// the moments decay (`m ← β1 m`, `v ← β2 v`, the same values as adding zero) and the
+    /// parameters move by the decayed moments (not at all while both are still zero).
+    pub fn step_with_zero_gradients(&mut self) -> Result<()> {
+        self.update(|_| Ok(Some(Gradient::Zero)))
+    }
+
+    fn update<G: Into<Gradient>>(
+        &mut self,
+        mut grad_of: impl FnMut(&Var) -> Result<Option<G>>,
+    ) -> Result<()> {
         self.step += 1;
         let AdamConfig {
             lr,
@@ -101,15 +124,16 @@ impl Adam {
         let bc1 = 1.0 - beta1.powi(t);
         let bc2 = 1.0 - beta2.powi(t);
         for (_, var, m, v) in &mut self.vars {
-            let Some(g) = grads.get(var.as_tensor()) else {
+            let Some(g) = grad_of(var)? else {
                 continue;
             };
-            // Gradients carry the op graph of the step that produced them; detach so the moments kept
-            // across steps do not hold every past step's graph (and its activations) alive.
-            let g = g.detach();
-            let g = if scale < 1.0 { (g * scale)? } else { g };
-            let new_m = ((&*m * beta1)? + (&g * (1.0 - beta1))?)?;
-            let new_v = ((&*v * beta2)? + (g.sqr()? * (1.0 - beta2))?)?;
+            let (new_m, new_v) = match g.into() {
+                Gradient::Dense(g) => (
+                    ((&*m * beta1)? + (&g * (1.0 - beta1))?)?,
+                    ((&*v * beta2)? + (g.sqr()? * (1.0 - beta2))?)?,
+                ),
+                Gradient::Zero => ((&*m * beta1)?, (&*v * beta2)?),
+            };
             // p -= lr * m_hat / (sqrt(v_hat) + eps), m_hat = m / bc1, v_hat = v / bc2 (torch.optim.Adam).
             let denom = ((&new_v / bc2)?.sqrt()? + eps)?;
             let update = ((&new_m / bc1)? / denom)?;
@@ -117,7 +141,7 @@ impl Adam {
             *m = new_m.detach();
             *v = new_v.detach();
         }
-        Ok(norm)
+        Ok(())
     }
 
     /// The moments as named tensors (`<prefix><var>.m`, `.v`), for a checkpoint.
@@ -158,10 +182,52 @@ impl Adam {
     }
 }
 
+/// A gradient for [`Adam`]'s update: a tensor, or known to be zero.
+enum Gradient {
+    Dense(Tensor),
+    Zero,
+}
+
+impl From<Tensor> for Gradient {
+    fn from(t: Tensor) -> Self {
+        Gradient::Dense(t)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use candle_core::Device;
+
+    /// A zero-gradient step without gradients is bit-identical to a step on real zero gradients,
+    /// after ordinary steps have made the moments non-zero.
+    #[test]
+    fn step_with_zero_gradients_equals_a_step_on_zeros() -> Result<()> {
+        let run = |skip: bool| -> Result<Vec<f32>> {
+            let p = Var::new(&[1f32, -2.0, 0.5], &Device::Cpu)?;
+            let mut opt = Adam::new(vec![("p".into(), p.clone())], AdamConfig::default())?;
+            for _ in 0..3 {
+                let loss = p.as_tensor().sqr()?.sum_all()?;
+                opt.step(&loss.backward()?, None)?;
+            }
+            for _ in 0..2 {
+                if skip {
+                    opt.step_with_zero_gradients()?;
+                } else {
+                    let zeros = p.as_tensor().zeros_like()?;
+                    let loss = (p.as_tensor() * zeros)?.sum_all()?;
+                    opt.step(&loss.backward()?, None)?;
+                }
+            }
+            let loss = p.as_tensor().sqr()?.sum_all()?;
+            opt.step(&loss.backward()?, None)?;
+            Ok(p.as_tensor().to_vec1::<f32>()?)
+        };
+        let (a, b) = (run(true)?, run(false)?);
+        assert_eq!(a, b);
+        assert_ne!(a, vec![1.0, -2.0, 0.5]);
+        Ok(())
+    }
 
     #[test]
     fn adam_matches_the_torch_update_by_hand() -> Result<()> {

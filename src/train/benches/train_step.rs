@@ -26,6 +26,8 @@ struct Cli {
 }
 
 fn bench(c: &mut Criterion) {
+    // As the trainer binary does.
+    neurosym_nets::keep_freed_memory();
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/datasets");
     let windows = WindowSet::eth_ucy(
         &root,

@@ -72,4 +72,38 @@ impl Discriminator {
         // (n, h) -> (n, 1)
         Ok(self.real_classifier.forward(&input)?)
     }
+
+    /// As [`Discriminator::forward`], but returns the classifier's last Linear before its ReLU
+    /// (`scores = relu(logits)`): `(n, 1)`.
+    ///
+    /// The trainer uses it to see when D is inert on a batch: where every logit is < 0 the final
+    /// ReLU passes no gradient (candle's ReLU gradient is 1 only for inputs ≥ 0), so every gradient
+    /// through D is exactly zero and the backward can be skipped without changing the result.
+    pub fn forward_logits(
+        &self,
+        traj: &Tensor,
+        traj_rel: &Tensor,
+        scenes: &SceneIndex,
+    ) -> Result<Tensor> {
+        let n = scenes.num_agents();
+        let expected = [self.seq_len, n, 2];
+        if traj.dims() != expected || traj_rel.dims() != expected {
+            return Err(Error::Input(format!(
+                "discriminator expects traj and traj_rel {expected:?}, got {:?} and {:?}",
+                traj.dims(),
+                traj_rel.dims()
+            )));
+        }
+        let final_h = self.encoder.forward(traj_rel)?;
+        let mut x = match &self.pool_net {
+            None => final_h,
+            Some(pool) => pool.forward(&final_h, &traj.get(0)?, scenes)?,
+        };
+        let layers = self.real_classifier.layers();
+        for layer in &layers[..layers.len() - 1] {
+            x = layer.forward(&x)?.relu()?;
+        }
+        // (n, mlp_dim) -> (n, 1), no ReLU
+        Ok(layers[layers.len() - 1].forward(&x)?)
+    }
 }

@@ -40,14 +40,17 @@ impl Encoder {
             )));
         }
         let cell = self.encoder.cell()?;
-        // (T, n, 2) -> (T, n, emb) -> (T, 4h, n), all steps at once
-        let input_gates =
-            cell.input_gates_seq(&self.spatial_embedding.forward(&traj_rel.contiguous()?)?)?;
         let mut h = cell.zero_state(n)?;
         let mut c = h.clone();
         for t in 0..t_len {
+            // Step by step, not one (T, 4h, n) projection sliced per step: the backward of each slice
+            // of a tensor in the graph is a zero-padded full-size (T, 4h, n) tensor, which made
+            // training memory-bound. Slicing the input `(T, n, 2)` costs nothing.
+            // (n, 2) -> (n, emb) -> (4h, n)
+            let x = self.spatial_embedding.forward(&traj_rel.get(t)?)?;
+            let input_gates = cell.input_gates(&x)?;
             // (4h, n), (h, n), (h, n) -> (h, n), (h, n)
-            (h, c) = cell.step(&input_gates.get(t)?, &h, &c)?;
+            (h, c) = cell.step(&input_gates, &h, &c)?;
         }
         // (h, n) -> (n, h)
         Ok(h.t()?.contiguous()?)
