@@ -3,7 +3,7 @@
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use neurosym_train::{eval, qtc_stats, trainer};
+use neurosym_train::{eval, plot, qtc_stats, trainer};
 
 /// NeuroSyM trainer and evaluator.
 #[derive(Debug, Parser)]
@@ -21,6 +21,8 @@ enum Command {
     Train(Box<trainer::TrainArgs>),
     /// Measure the QTC state distribution per threshold on ETH/UCY (share of states with a `0`, alpha).
     QtcStats(qtc_stats::QtcStatsArgs),
+    /// Draw test windows with observed tracks, ground truth and K samples per model (PNG).
+    Plot(plot::PlotArgs),
 }
 
 fn main() -> ExitCode {
@@ -30,6 +32,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Eval(args) => eval::run(&args),
         Command::QtcStats(args) => qtc_stats::run(&args),
+        Command::Plot(args) => plot::run(&args),
         Command::Train(args) => trainer::train(&args).and_then(|outcome| {
             println!("{}", serde_json::to_string_pretty(&outcome)?);
             Ok(())
