@@ -7,12 +7,14 @@
 //! - [`window`]: Social-GAN scene windows (`obs_len + pred_len` frames, agents present throughout).
 //! - [`resample`]: timestamped histories at any rate → the model's fixed step, with the short-history policy.
 //! - [`metrics`]: ADE/FDE, best-of-K under the `scene` and `agent` protocols, DE-STD and FDE-STD.
+//! - [`cluster`]: DA-RNN clusters on JRDB (radius neighbours, static objects, padding, alpha) and windows.
 //! - [`cv`]: the constant-velocity predictor (`cv`), deterministic and sampled.
 //! - [`rng`]: a small, seedable, checkpointable random number generator (same stream on every platform).
 //! - [`qtc`]: the Qualitative Trajectory Calculus, its conceptual neighbourhood and the alpha weights.
 //!
 //! No candle, no tokio, no zenoh: `cargo test -p neurosym-core` builds in seconds.
 
+pub mod cluster;
 pub mod cv;
 pub mod dataset;
 pub mod error;

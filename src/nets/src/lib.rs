@@ -5,8 +5,12 @@
 //! - [`sgan`]: Social GAN (SGAN-20V-20, SGAN-20VP-20) and NeuroSyM-SGAN: generator, discriminator,
 //!   pooling layers, scene index and losses. Tensor names follow the PyTorch originals, so the released
 //!   SGAN checkpoints (converted to safetensors) load directly.
+//! - [`darnn`]: DA-RNN and NeuroSyM DA-RNN (dual-stage attention RNN over a cluster's series) and its
+//!   predictor.
 //! - [`predictor`]: the [`predictor::Predictor`] trait (what the evaluator and the server call), the `cv` predictor.
 //! - [`sgan_predictor`]: the SGAN family as a predictor (batched, seeded), and the NeuroSyM pair weights.
+//! - [`fast`]: the dedicated CPU inference path of the SGAN family (plain f32 kernels, the default
+//!   for serving).
 //! - [`model_file`]: model files (`.safetensors` + JSON manifest), atomic writes, typed load errors.
 //! - [`loader`]: any model file → a predictor, with the warm-up check.
 //! - [`optim`]: Adam with a checkpointable state and global-norm clipping.
@@ -14,7 +18,9 @@
 //! Models take tensors in and give tensors out (f32, time-major `(T, agents, 2)`); data windows and random
 //! numbers live in `neurosym-core`.
 
+pub mod darnn;
 pub mod error;
+pub mod fast;
 pub mod loader;
 pub mod model_file;
 pub mod optim;

@@ -1,9 +1,14 @@
 //! Loading any model file into a [`Predictor`], and the warm-up check every loaded model passes
 //! before it serves (the trainer, the evaluator and the server share this path).
 
+use std::collections::HashMap;
 use std::path::Path;
 use std::sync::Arc;
 
+use candle_core::Tensor;
+
+use crate::darnn::DarnnPredictor;
+use crate::fast::{FastSganPredictor, InferenceBackend};
 use crate::model_file::{MANIFEST_KEY, ModelFileError, parse_model_file, read_metadata};
 use crate::predictor::{Architecture, PredictOptions, Predictor, PreparedScene};
 use crate::sgan_predictor::SganPredictor;
@@ -12,21 +17,37 @@ use crate::sgan_predictor::SganPredictor;
 ///
 /// Accepts NeuroSyM model files (manifest in the metadata) and SGAN's released checkpoints as
 /// converted in `shared/reference/sgan-released` (metadata `args` and `variant`).
+///
+/// The SGAN family is served by [`FastSganPredictor`] unless the environment variable
+/// `NEUROSYM_INFERENCE=candle` selects [`SganPredictor`] (see [`InferenceBackend::from_env`]; any
+/// other value than `fast` / `candle` is refused).
 pub fn predictor_from_bytes(
     name: &str,
     bytes: &[u8],
+) -> Result<Arc<dyn Predictor>, ModelFileError> {
+    let backend =
+        InferenceBackend::from_env().map_err(|e| ModelFileError::Incompatible(e.to_string()))?;
+    predictor_from_bytes_with(name, bytes, backend)
+}
+
+/// [`predictor_from_bytes`] with the SGAN family's backend chosen by the caller.
+pub fn predictor_from_bytes_with(
+    name: &str,
+    bytes: &[u8],
+    backend: InferenceBackend,
 ) -> Result<Arc<dyn Predictor>, ModelFileError> {
     let meta = read_metadata(bytes)?;
     let predictor: Arc<dyn Predictor> = if meta.contains_key(MANIFEST_KEY) {
         let file = parse_model_file(bytes)?;
         match file.manifest.architecture {
             Architecture::Sgan | Architecture::NeurosymSgan | Architecture::NeurosymSganConst => {
-                Arc::new(SganPredictor::from_manifest(
-                    name,
-                    &file.manifest,
-                    file.tensors,
-                )?)
+                let reference =
+                    SganPredictor::from_manifest(name, &file.manifest, file.tensors.clone())?;
+                sgan_family(backend, reference, &file.tensors)?
             }
+            Architecture::Darnn | Architecture::NeurosymDarnn => Arc::new(
+                DarnnPredictor::from_manifest(name, &file.manifest, file.tensors)?,
+            ),
             other => {
                 return Err(ModelFileError::Incompatible(format!(
                     "architecture {other} cannot be loaded by this build"
@@ -36,18 +57,32 @@ pub fn predictor_from_bytes(
     } else if meta.contains_key("args") && meta.contains_key("variant") {
         let st = safetensors::SafeTensors::deserialize(bytes)
             .map_err(|e| ModelFileError::Corrupt(e.to_string()))?;
-        let mut tensors = std::collections::HashMap::new();
+        let mut tensors = HashMap::new();
         for (tname, view) in st.tensors() {
             let t = candle_core::safetensors::Load::load(&view, &candle_core::Device::Cpu)
                 .map_err(|e| ModelFileError::Corrupt(format!("tensor {tname}: {e}")))?;
             tensors.insert(tname, t);
         }
-        Arc::new(SganPredictor::from_released(name, &meta, tensors)?)
+        let reference = SganPredictor::from_released(name, &meta, tensors.clone())?;
+        sgan_family(backend, reference, &tensors)?
     } else {
         return Err(ModelFileError::MissingManifest);
     };
     warm_up(predictor.as_ref())?;
     Ok(predictor)
+}
+
+/// An SGAN-family model on `backend`: the candle predictor itself, or the fast predictor built from
+/// it and the same tensors.
+fn sgan_family(
+    backend: InferenceBackend,
+    reference: SganPredictor,
+    tensors: &HashMap<String, Tensor>,
+) -> Result<Arc<dyn Predictor>, ModelFileError> {
+    Ok(match backend {
+        InferenceBackend::Candle => Arc::new(reference),
+        InferenceBackend::Fast => Arc::new(FastSganPredictor::from_candle(&reference, tensors)?),
+    })
 }
 
 /// Reads a model file; the model is named after the file stem.

@@ -25,7 +25,8 @@ pub struct EvalArgs {
     /// of a model file (`.safetensors`: a NeuroSyM model file or a released SGAN checkpoint).
     #[arg(long, default_value = "cv")]
     pub model: String,
-    /// Test scene, or `all` for the five leave-one-out scenes and their average.
+    /// Test scene, or `all` for the five leave-one-out scenes and their average, or `jrdb-cafe`
+    /// (DA-RNN model files and `cv`: RMSE, MAE, ADE, FDE on the café windows; docs/darnn.md).
     #[arg(long, default_value = "all")]
     dataset: String,
     /// Predicted steps (0.4 s each).
@@ -90,6 +91,14 @@ fn load_model(spec: &str, pred_len: usize) -> Result<Arc<dyn Predictor>> {
 
 /// Runs the evaluation and prints the report.
 pub fn run(args: &EvalArgs) -> Result<()> {
+    if args.dataset == crate::darnn::JRDB_CAFE {
+        return crate::darnn::eval::run(
+            &args.model,
+            args.pred_len as usize,
+            args.data_root.as_deref(),
+            args.format,
+        );
+    }
     let model = load_model(&args.model, args.pred_len as usize)?;
     let scenes: Vec<EthUcyScene> = if args.dataset == "all" {
         EthUcyScene::ALL.to_vec()

@@ -1,6 +1,7 @@
 //! neurosym-train: the trainer and evaluator behind the `neurosym-train` binary.
 //!
 //! # Layout
+//! - [`darnn`]: DA-RNN / NeuroSyM DA-RNN on the JRDB café scene: data, metrics, training, evaluation.
 //! - [`eval`]: `neurosym-train eval` (arguments, report as a table or JSON).
 //! - [`evaluate`]: best-of-K evaluation of any predictor on scene windows.
 //! - [`batch`]: training samples (windows + NeuroSyM weights), collation, the shuffling loader.
@@ -9,6 +10,7 @@
 //! - [`trainer`]: `neurosym-train train`, the SGAN-family training loop with checkpoints and resume.
 
 pub mod batch;
+pub mod darnn;
 pub mod eval;
 pub mod evaluate;
 pub mod plot;

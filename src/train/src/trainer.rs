@@ -47,7 +47,8 @@ use crate::evaluate::evaluate_windows;
 /// Arguments of `neurosym-train train`.
 #[derive(Debug, Clone, clap::Args, Serialize, Deserialize)]
 pub struct TrainArgs {
-    /// Architecture: sgan, neurosym-sgan or neurosym-sgan-const.
+    /// Architecture: sgan, neurosym-sgan or neurosym-sgan-const; or darnn / neurosym-darnn (with
+    /// --dataset jrdb-cafe and the --darnn-* flags; docs/darnn.md).
     #[arg(long, default_value = "neurosym-sgan")]
     pub arch: String,
     /// Held-out scene (train on the other four, leave-one-out), or `all` (train on the union of the
@@ -136,6 +137,52 @@ pub struct TrainArgs {
     #[arg(long)]
     #[serde(skip)]
     pub quiet: bool,
+    // DA-RNN only (`--arch darnn|neurosym-darnn`, docs/darnn.md). Not serialised, so SGAN runs'
+    // checkpoint arguments (and their resume check) are unchanged.
+    /// DA-RNN: windows per batch.
+    #[arg(long, default_value_t = 5)]
+    #[serde(skip)]
+    pub darnn_batch_size: usize,
+    /// DA-RNN: epochs, used when --iterations is absent (iterations = epochs × ⌊train / batch⌋).
+    #[arg(long, default_value_t = 80.0)]
+    #[serde(skip)]
+    pub darnn_epochs: f64,
+    /// DA-RNN: initial learning rate of both Adams.
+    #[arg(long, default_value_t = 1e-3)]
+    #[serde(skip)]
+    pub darnn_lr: f64,
+    /// DA-RNN: staircase learning-rate decay factor.
+    #[arg(long, default_value_t = 0.99)]
+    #[serde(skip)]
+    pub darnn_lr_decay: f64,
+    /// DA-RNN: batches between learning-rate decays.
+    #[arg(long, default_value_t = 1000)]
+    #[serde(skip)]
+    pub darnn_decay_every: u64,
+    /// DA-RNN: global-norm gradient clip per group (encoder, decoder); 0 = off.
+    #[arg(long, default_value_t = 5.0)]
+    #[serde(skip)]
+    pub darnn_clip: f64,
+    /// DA-RNN: encoder and decoder hidden size (m = p).
+    #[arg(long, default_value_t = 256)]
+    #[serde(skip)]
+    pub darnn_hidden: usize,
+    /// DA-RNN: the ablation without input attention (the encoder reads the raw series).
+    #[arg(long)]
+    #[serde(skip)]
+    pub darnn_no_input_attention: bool,
+    /// DA-RNN: cluster radius, metres.
+    #[arg(long, default_value_t = 3.7)]
+    #[serde(skip)]
+    pub darnn_radius: f64,
+    /// DA-RNN: members per cluster n*.
+    #[arg(long, default_value_t = 27)]
+    #[serde(skip)]
+    pub darnn_n_star: usize,
+    /// DA-RNN: observed frames T.
+    #[arg(long, default_value_t = 5)]
+    #[serde(skip)]
+    pub darnn_obs_len: usize,
 }
 
 /// One validation record.
@@ -607,20 +654,8 @@ fn load_checkpoint(path: &Path, m: &mut Models) -> Result<CheckpointMeta> {
 }
 
 fn source_revision() -> String {
-    std::process::Command::new("git")
-        .args([
-            "-C",
-            env!("CARGO_MANIFEST_DIR"),
-            "describe",
-            "--always",
-            "--dirty",
-        ])
-        .output()
-        .ok()
-        .filter(|o| o.status.success())
-        .and_then(|o| String::from_utf8(o.stdout).ok())
-        .map(|s| s.trim().to_string())
-        .unwrap_or_else(|| "unknown".into())
+    // Set by build.rs at compile time: the code this binary was built from.
+    env!("NEUROSYM_SOURCE_REVISION").to_string()
 }
 
 /// What a finished run reports.
@@ -638,6 +673,9 @@ pub struct TrainOutcome {
 
 /// Runs (or resumes) a training run and writes the model file.
 pub fn train(args: &TrainArgs) -> Result<TrainOutcome> {
+    if crate::darnn::trainer::is_darnn_arch(&args.arch) {
+        return crate::darnn::trainer::train(args);
+    }
     let (arch, alpha_mode) = parse_arch(&args.arch)?;
     ensure!(
         args.batch_size > 0 && args.best_k > 0 && args.val_every > 0 && args.checkpoint_every > 0,

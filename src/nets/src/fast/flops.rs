@@ -1,0 +1,82 @@
+//! The arithmetic the fast path performs for one scene, for reporting achieved GFLOP/s.
+
+use crate::sgan::{Pooling, SganConfig};
+
+/// Work of one fast forward.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct FlopCount {
+    /// Floating-point operations: a multiply-add counts 2, an add, subtract or multiply 1; ReLU and
+    /// max (comparisons) and the LSTM's σ / tanh are not counted here.
+    pub flops: u64,
+    /// σ and tanh evaluations of the LSTM cells (each about 15 arithmetic instructions and a
+    /// division in this implementation; not included in `flops`).
+    pub transcendentals: u64,
+}
+
+impl std::ops::Add for FlopCount {
+    type Output = Self;
+    fn add(self, o: Self) -> Self {
+        Self {
+            flops: self.flops + o.flops,
+            transcendentals: self.transcendentals + o.transcendentals,
+        }
+    }
+}
+
+/// The operations [`super::FastSgan::forward`] performs for one scene of `agents` agents and
+/// `samples` samples, with all `cfg.pred_len` decoder steps (the count follows the code: folded
+/// input layers, factorised pooling, step-0 gates split into an agent and a sample part).
+///
+/// Per scene (P agents, K samples, T = obs_len, L = pred_len, h = hidden sizes, H = pool_mlp_dim,
+/// B = bottleneck, C = context width, D = noise_dim, M = mlp_dim):
+/// - encoder: `P·(T·4h·2·2 + (T−1)·h·4h·2)` plus the cell's `4h`-per-unit arithmetic;
+/// - SGAN pooling: `P·H·(2·2 + 1 + 2h)` for u and v, then `P²·(H + 2·H·B)` per pair;
+///   NeuroSyM pooling: `P·2hH` for `H W1_hᵀ`, then `P²·(4T + 2·3T·H + 2·H·B)`;
+/// - context MLP: `P·2·(M·(h + B) + C·M)`; decoder step-0 gates: `P·(2·4h·2 + 2·C·4h) + K·2·D·4h`
+///   and `K·P·4h` adds;
+/// - decoder: `K·P·((L−1)·2·h·4h + L·(2·2h + 2))` plus the cell's arithmetic;
+/// - LSTM cell: 4 FLOPs per unit and step (`f c`, `i g`, their sum, `o tanh c`), 5 σ/tanh;
+/// - output: 2 f64 adds per row and step.
+pub fn flops_per_scene(cfg: &SganConfig, agents: usize, samples: usize) -> FlopCount {
+    let (p, k) = (agents as u64, samples as u64);
+    let t = cfg.obs_len as u64;
+    let l = cfg.pred_len as u64;
+    let he = cfg.encoder_h_dim_g as u64;
+    let hd = cfg.decoder_h_dim_g as u64;
+    let hid = cfg.pool_mlp_dim as u64;
+    let bott = cfg.bottleneck_dim as u64;
+    let mlp = cfg.mlp_dim as u64;
+    let c = cfg.context_out_dim() as u64;
+    let d = cfg.noise_dim as u64;
+    let cell = |units: u64, steps: u64| FlopCount {
+        flops: 4 * units * steps,
+        transcendentals: 5 * units * steps,
+    };
+    let enc = FlopCount {
+        flops: p * (t * 4 * he * 2 * 2 + (t - 1) * he * 4 * he * 2),
+        transcendentals: 0,
+    } + cell(p * he, t);
+    let (pool, b) = match cfg.pooling {
+        Pooling::None => (0, 0),
+        Pooling::PoolNet => (
+            p * hid * (2 * 2 + 1 + 2 * he) + p * p * (hid + 2 * hid * bott),
+            bott,
+        ),
+        Pooling::NeuroSym => (
+            p * 2 * he * hid + p * p * (4 * t + 2 * 3 * t * hid + 2 * hid * bott),
+            bott,
+        ),
+    };
+    let ctx = p * 2 * (mlp * (he + b) + c * mlp);
+    let step0 = p * (2 * 4 * hd * 2 + 2 * c * 4 * hd) + k * 2 * d * 4 * hd + k * p * 4 * hd;
+    let dec = FlopCount {
+        flops: k * p * ((l - 1) * 2 * hd * 4 * hd + l * (2 * 2 * hd + 2)),
+        transcendentals: 0,
+    } + cell(k * p * hd, l);
+    let out = k * p * l * 2;
+    enc + dec
+        + FlopCount {
+            flops: pool + ctx + step0 + out,
+            transcendentals: 0,
+        }
+}

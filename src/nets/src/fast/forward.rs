@@ -1,0 +1,368 @@
+//! The fast generator forward: encoder and pooling once per scene, the decoder for the K samples of
+//! every scene, on reusable scratch buffers.
+//!
+//! Rows of the decoder are ordered scene, sample, agent (as in `SganPredictor`). The encoder and
+//! the decoder run in blocks of [`BLOCK`] rows through all their steps, so a block's gates and
+//! state stay in the L1 cache.
+
+use super::simd::{dot, gemm_acc, lstm_cell, max_rows, relu, relu_sub_rows};
+use super::weights::{FastWeights, PoolWeights};
+use crate::{Error, Result};
+
+/// Rows per encoder / decoder block.
+const BLOCK: usize = 32;
+
+/// One batch of scenes, already flattened (f32, time-major like the candle path's tensors).
+#[derive(Debug, Clone, Copy)]
+pub struct BatchInput<'a> {
+    /// Agents of each scene (each ≥ 1).
+    pub sizes: &'a [usize],
+    /// Samples K of each scene (each ≥ 1).
+    pub samples: &'a [usize],
+    /// Observed positions `(obs_len, n, 2)`, `n = Σ sizes`.
+    pub obs_abs: &'a [f32],
+    /// Observed displacements `(obs_len, n, 2)` (0 at t = 0).
+    pub obs_rel: &'a [f32],
+    /// NeuroSyM pair weights `(Σ P², obs_len)`, pair rows `i·P + j` per scene; empty otherwise.
+    pub pair_weights: &'a [f32],
+    /// Noise `(Σ K, noise_dim)`: scene-major, then sample (one vector per scene and sample).
+    pub noise: &'a [f32],
+    /// Decoder steps to run (1 ..= pred_len).
+    pub steps: usize,
+}
+
+/// Reusable buffers of [`FastSgan::forward`]. They only grow, so a stream of similar queries
+/// allocates nothing after the first.
+#[derive(Debug, Default)]
+pub struct FastScratch {
+    out_rel: Vec<f32>,
+    gates: Vec<f32>,
+    h: Vec<f32>,
+    c: Vec<f32>,
+    enc_h: Vec<f32>,
+    pool_u: Vec<f32>,
+    pool_v: Vec<f32>,
+    pool_x: Vec<f32>,
+    pool_y: Vec<f32>,
+    pool_in: Vec<f32>,
+    ctx_in: Vec<f32>,
+    ctx_mid: Vec<f32>,
+    ctx: Vec<f32>,
+    dec_p: Vec<f32>,
+    dec_q: Vec<f32>,
+    row_agent: Vec<u32>,
+    row_noise: Vec<u32>,
+}
+
+/// `v[..len]`, growing `v` if needed (contents unspecified).
+fn buf<T: Copy + Default>(v: &mut Vec<T>, len: usize) -> &mut [T] {
+    if v.len() < len {
+        v.resize(len, T::default());
+    }
+    &mut v[..len]
+}
+
+/// Fills each of the `rows` rows of `out` (`(rows, width)`) with `row`.
+fn fill_rows(out: &mut [f32], row: &[f32], rows: usize) {
+    let w = row.len();
+    for r in 0..rows {
+        out[r * w..][..w].copy_from_slice(row);
+    }
+}
+
+/// `out = bias + x·a_t[0] + y·a_t[1]` (a linear map of a 2-vector, `a_t` `(2, w)`).
+fn affine2(out: &mut [f32], bias: &[f32], a_t: &[f32], x: f32, y: f32) {
+    let w = bias.len();
+    let (ax, ay) = (&a_t[..w], &a_t[w..2 * w]);
+    for (((o, &b), &p), &q) in out[..w].iter_mut().zip(bias).zip(ax).zip(ay) {
+        *o = b + x * p + y * q;
+    }
+}
+
+/// The SGAN-family generator on plain f32 buffers.
+#[derive(Debug, Clone)]
+pub struct FastSgan {
+    pub(super) w: FastWeights,
+}
+
+impl FastSgan {
+    /// Observed steps the model reads.
+    pub fn obs_len(&self) -> usize {
+        self.w.obs_len
+    }
+
+    /// Steps the decoder can run.
+    pub fn pred_len(&self) -> usize {
+        self.w.pred_len
+    }
+
+    /// Noise size.
+    pub fn noise_dim(&self) -> usize {
+        self.w.noise_dim
+    }
+
+    /// Whether the model pools with NeuroSyM pooling (and so reads `pair_weights`).
+    pub fn uses_pair_weights(&self) -> bool {
+        matches!(self.w.pool, PoolWeights::NeuroSym(_))
+    }
+
+    /// Runs the generator; returns the predicted displacements in `scratch`-owned memory,
+    /// `(rows, steps, 2)` with rows ordered scene, sample, agent (`rows = Σ K·P`).
+    pub fn forward<'s>(
+        &self,
+        input: &BatchInput<'_>,
+        scratch: &'s mut FastScratch,
+    ) -> Result<&'s [f32]> {
+        let w = &self.w;
+        let t_len = w.obs_len;
+        let n: usize = input.sizes.iter().sum();
+        let total_k: usize = input.samples.iter().sum();
+        let rows: usize = input
+            .sizes
+            .iter()
+            .zip(input.samples)
+            .map(|(p, k)| p * k)
+            .sum();
+        let pairs: usize = input.sizes.iter().map(|p| p * p).sum();
+        let need_w = if self.uses_pair_weights() {
+            pairs * t_len
+        } else {
+            0
+        };
+        if input.sizes.len() != input.samples.len()
+            || input.sizes.contains(&0)
+            || input.samples.contains(&0)
+            || input.obs_abs.len() != t_len * n * 2
+            || input.obs_rel.len() != t_len * n * 2
+            || input.noise.len() != total_k * w.noise_dim
+            || input.pair_weights.len() != need_w
+            || input.steps == 0
+            || input.steps > w.pred_len
+        {
+            return Err(Error::Input(format!(
+                "fast forward: inconsistent batch (scenes {}/{}, n {n}, K {total_k}, abs {}, rel {}, noise {}, \
+                 weights {} of {need_w}, steps {} of {})",
+                input.sizes.len(),
+                input.samples.len(),
+                input.obs_abs.len(),
+                input.obs_rel.len(),
+                input.noise.len(),
+                input.pair_weights.len(),
+                input.steps,
+                w.pred_len
+            )));
+        }
+        self.encode(input, n, scratch);
+        self.pool_and_context(input, n, scratch);
+        self.decode(input, n, total_k, rows, scratch);
+        Ok(&scratch.out_rel[..rows * input.steps * 2])
+    }
+
+    /// Encoder over all agents: `scratch.enc_h` `(n, h_enc)`.
+    fn encode(&self, input: &BatchInput<'_>, n: usize, s: &mut FastScratch) {
+        let w = &self.w;
+        let (he, g4) = (w.h_enc, 4 * w.h_enc);
+        let enc_h = buf(&mut s.enc_h, n * he);
+        let gates = buf(&mut s.gates, BLOCK * g4);
+        let h = buf(&mut s.h, BLOCK * he);
+        let c = buf(&mut s.c, BLOCK * he);
+        let mut r0 = 0;
+        while r0 < n {
+            let b = BLOCK.min(n - r0);
+            h[..b * he].fill(0.0);
+            c[..b * he].fill(0.0);
+            for t in 0..w.obs_len {
+                for r in 0..b {
+                    let at = (t * n + r0 + r) * 2;
+                    let (x, y) = (input.obs_rel[at], input.obs_rel[at + 1]);
+                    affine2(&mut gates[r * g4..][..g4], &w.enc_bias, &w.enc_a_t, x, y);
+                }
+                if t > 0 {
+                    // h = 0 at t = 0
+                    gemm_acc(&h[..b * he], b, he, &w.enc_whh_t, g4, &mut gates[..b * g4]);
+                }
+                lstm_cell(&gates[..b * g4], &mut c[..b * he], &mut h[..b * he], b, he);
+            }
+            enc_h[r0 * he..(r0 + b) * he].copy_from_slice(&h[..b * he]);
+            r0 += b;
+        }
+    }
+
+    /// Pooling per scene, then `mlp_decoder_context` and the decoder's per-agent step-0 gates:
+    /// `scratch.dec_p` `(n, 4 h_dec)`.
+    fn pool_and_context(&self, input: &BatchInput<'_>, n: usize, s: &mut FastScratch) {
+        let w = &self.w;
+        let (he, t_len, bott, hid) = (w.h_enc, w.obs_len, w.bottleneck, w.pool_hid);
+        let in_dim = he + bott;
+        let ctx_in = buf(&mut s.ctx_in, n * in_dim);
+        let enc_h = &s.enc_h[..n * he];
+        for a in 0..n {
+            ctx_in[a * in_dim..][..he].copy_from_slice(&enc_h[a * he..][..he]);
+        }
+        let p_max = input.sizes.iter().copied().max().unwrap_or(0);
+        let mut off = 0; // first agent of the scene
+        let mut pair_off = 0; // first pair row of the scene
+        for &p in input.sizes {
+            let h_s = &enc_h[off * he..(off + p) * he];
+            match &w.pool {
+                PoolWeights::None => {}
+                PoolWeights::PoolNet(pw) => {
+                    let last = (t_len - 1) * n;
+                    let v = buf(&mut s.pool_v, p * hid);
+                    for i in 0..p {
+                        let at = (last + off + i) * 2;
+                        let (x, y) = (input.obs_abs[at], input.obs_abs[at + 1]);
+                        let vi = &mut v[i * hid..][..hid];
+                        for ((o, &mx), &my) in vi.iter_mut().zip(&pw.mt[..hid]).zip(&pw.mt[hid..]) {
+                            *o = x * mx + y * my;
+                        }
+                    }
+                    let u = buf(&mut s.pool_u, p * hid);
+                    for j in 0..p {
+                        for ((o, &vj), &cj) in u[j * hid..][..hid]
+                            .iter_mut()
+                            .zip(&v[j * hid..][..hid])
+                            .zip(&pw.c)
+                        {
+                            *o = vj + cj;
+                        }
+                    }
+                    gemm_acc(h_s, p, he, &pw.w1h_t, hid, u);
+                    let x = buf(&mut s.pool_x, p_max * hid);
+                    let y = buf(&mut s.pool_y, p_max * bott);
+                    for i in 0..p {
+                        relu_sub_rows(u, &v[i * hid..][..hid], x, p, hid);
+                        fill_rows(&mut y[..p * bott], &pw.b2, p);
+                        gemm_acc(&x[..p * hid], p, hid, &pw.w2_t, bott, &mut y[..p * bott]);
+                        let out = &mut ctx_in[(off + i) * in_dim + he..][..bott];
+                        out.fill(0.0);
+                        max_rows(y, out, p, bott);
+                    }
+                }
+                PoolWeights::NeuroSym(nw) => {
+                    let hw = buf(&mut s.pool_u, p * hid);
+                    fill_rows(hw, &nw.b1, p);
+                    gemm_acc(h_s, p, he, &nw.w1h_t, hid, hw);
+                    let k3 = 3 * t_len;
+                    let uu = buf(&mut s.pool_in, p_max * k3);
+                    let x = buf(&mut s.pool_x, p_max * hid);
+                    let y = buf(&mut s.pool_y, p_max * bott);
+                    for i in 0..p {
+                        for j in 0..p {
+                            let wrow =
+                                &input.pair_weights[(pair_off + i * p + j) * t_len..][..t_len];
+                            let urow = &mut uu[j * k3..][..k3];
+                            for (t, &wt) in wrow.iter().enumerate() {
+                                let (ai, aj) = ((t * n + off + i) * 2, (t * n + off + j) * 2);
+                                let dx = input.obs_abs[aj] - input.obs_abs[ai];
+                                let dy = input.obs_abs[aj + 1] - input.obs_abs[ai + 1];
+                                urow[2 * t] = dx * wt;
+                                urow[2 * t + 1] = dy * wt;
+                                urow[2 * t_len + t] = wt;
+                            }
+                        }
+                        x[..p * hid].copy_from_slice(&hw[..p * hid]);
+                        gemm_acc(&uu[..p * k3], p, k3, &nw.vt, hid, &mut x[..p * hid]);
+                        relu(&mut x[..p * hid]);
+                        fill_rows(&mut y[..p * bott], &nw.b2, p);
+                        gemm_acc(&x[..p * hid], p, hid, &nw.w2_t, bott, &mut y[..p * bott]);
+                        let out = &mut ctx_in[(off + i) * in_dim + he..][..bott];
+                        out.fill(0.0);
+                        max_rows(y, out, p, bott);
+                    }
+                }
+            }
+            off += p;
+            pair_off += p * p;
+        }
+        // mlp_decoder_context: (n, in) -> (n, mlp) -> (n, ctx), ReLU after both.
+        let (mlp, cd, g4) = (w.mlp_dim, w.ctx_dim, 4 * w.h_dec);
+        let mid = buf(&mut s.ctx_mid, n * mlp);
+        fill_rows(mid, &w.ctx_b1, n);
+        gemm_acc(ctx_in, n, in_dim, &w.ctx_w1_t, mlp, mid);
+        relu(mid);
+        let ctx = buf(&mut s.ctx, n * cd);
+        fill_rows(ctx, &w.ctx_b2, n);
+        gemm_acc(mid, n, mlp, &w.ctx_w2_t, cd, ctx);
+        relu(ctx);
+        // Step-0 gates, per-agent part: W_ih (W_se last_rel + b_se) + b + W_hh,ctx ctx.
+        let dec_p = buf(&mut s.dec_p, n * g4);
+        let last = (t_len - 1) * n;
+        for a in 0..n {
+            let at = (last + a) * 2;
+            let (x, y) = (input.obs_rel[at], input.obs_rel[at + 1]);
+            affine2(
+                &mut dec_p[a * g4..][..g4],
+                &w.dec_a0_bias,
+                &w.dec_a0_t,
+                x,
+                y,
+            );
+        }
+        gemm_acc(ctx, n, cd, &w.dec_whh_ctx_t, g4, dec_p);
+    }
+
+    /// The decoder over all rows: `scratch.out_rel` `(rows, steps, 2)`.
+    fn decode(
+        &self,
+        input: &BatchInput<'_>,
+        n: usize,
+        total_k: usize,
+        rows: usize,
+        s: &mut FastScratch,
+    ) {
+        let w = &self.w;
+        let (hd, g4, nd, steps) = (w.h_dec, 4 * w.h_dec, w.noise_dim, input.steps);
+        // Step-0 gates, per-sample part: W_hh,z z.
+        let dec_q = buf(&mut s.dec_q, total_k * g4);
+        dec_q.fill(0.0);
+        gemm_acc(input.noise, total_k, nd, &w.dec_whh_z_t, g4, dec_q);
+        let row_agent = buf(&mut s.row_agent, rows);
+        let row_noise = buf(&mut s.row_noise, rows);
+        let (mut r, mut off, mut q) = (0, 0u32, 0u32);
+        for (&p, &k) in input.sizes.iter().zip(input.samples) {
+            for _ in 0..k {
+                for a in 0..p as u32 {
+                    row_agent[r] = off + a;
+                    row_noise[r] = q;
+                    r += 1;
+                }
+                q += 1;
+            }
+            off += p as u32;
+        }
+        debug_assert_eq!(off as usize, n);
+        let dec_p = &s.dec_p[..n * g4];
+        let out = buf(&mut s.out_rel, rows * steps * 2);
+        let gates = buf(&mut s.gates, BLOCK * g4);
+        let h = buf(&mut s.h, BLOCK * hd);
+        let c = buf(&mut s.c, BLOCK * hd);
+        let (wx, wy) = (&w.w_pos[..hd], &w.w_pos[hd..2 * hd]);
+        let mut r0 = 0;
+        while r0 < rows {
+            let b = BLOCK.min(rows - r0);
+            for r in 0..b {
+                let pa = &dec_p[row_agent[r0 + r] as usize * g4..][..g4];
+                let qk = &dec_q[row_noise[r0 + r] as usize * g4..][..g4];
+                for ((o, &x), &y) in gates[r * g4..][..g4].iter_mut().zip(pa).zip(qk) {
+                    *o = x + y;
+                }
+            }
+            c[..b * hd].fill(0.0);
+            for t in 0..steps {
+                if t > 0 {
+                    fill_rows(&mut gates[..b * g4], &w.dec_fold_bias, b);
+                    gemm_acc(&h[..b * hd], b, hd, &w.dec_fold_t, g4, &mut gates[..b * g4]);
+                }
+                lstm_cell(&gates[..b * g4], &mut c[..b * hd], &mut h[..b * hd], b, hd);
+                for r in 0..b {
+                    let hr = &h[r * hd..][..hd];
+                    let at = ((r0 + r) * steps + t) * 2;
+                    out[at] = dot(hr, wx) + w.b_pos[0];
+                    out[at + 1] = dot(hr, wy) + w.b_pos[1];
+                }
+            }
+            r0 += b;
+        }
+    }
+}

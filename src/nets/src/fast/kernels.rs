@@ -1,0 +1,235 @@
+//! The arithmetic of the fast path as plain, safe Rust written so that LLVM vectorises it: fixed-size
+//! register tiles, equal-length slices indexed by one counter, no reductions over a loop-carried
+//! scalar. Every kernel is generic over `FMA`: with `true` the multiply-adds are `f32::mul_add`
+//! (one instruction when compiled with the `fma` target feature, see [`super::simd`]), with `false`
+//! a multiply and an add (the portable build; `mul_add` without hardware FMA would be a libm call).
+//!
+//! Layouts are row-major; a matrix "transposed" (`bt`, `(k, n)`) is stored so that the inner loop
+//! runs over contiguous output columns.
+
+/// `a · b + c`, fused or not.
+#[inline(always)]
+pub(super) fn madd<const FMA: bool>(a: f32, b: f32, c: f32) -> f32 {
+    if FMA { a.mul_add(b, c) } else { a * b + c }
+}
+
+/// `out (m, n) += a (m, k) · bt (k, n)`.
+///
+/// Tiles of `MR` rows × 16 (then 8) columns are accumulated in registers over the whole `k` loop
+/// (MR = 4: 8 AVX2 registers; MR = 8 with AVX-512: 8 zmm registers, enough independent chains to
+/// cover the FMA latency), the remaining columns and rows with narrower loops.
+#[inline(always)]
+pub(super) fn gemm_acc<const FMA: bool, const MR: usize>(
+    a: &[f32],
+    m: usize,
+    k: usize,
+    bt: &[f32],
+    n: usize,
+    out: &mut [f32],
+) {
+    assert!(
+        a.len() >= m * k && bt.len() >= k * n && out.len() >= m * n,
+        "gemm_acc: buffers too small for ({m}, {k}) x ({k}, {n})"
+    );
+    let mut j0 = 0;
+    while j0 + 16 <= n {
+        column_block::<FMA, MR, 16>(a, m, k, bt, n, out, j0);
+        j0 += 16;
+    }
+    while j0 + 8 <= n {
+        column_block::<FMA, MR, 8>(a, m, k, bt, n, out, j0);
+        j0 += 8;
+    }
+    if j0 < n {
+        for i in 0..m {
+            let ar = &a[i * k..][..k];
+            for j in j0..n {
+                let mut s = out[i * n + j];
+                for (kk, &av) in ar.iter().enumerate() {
+                    s = madd::<FMA>(av, bt[kk * n + j], s);
+                }
+                out[i * n + j] = s;
+            }
+        }
+    }
+}
+
+/// Columns `j0 .. j0 + NR` of [`gemm_acc`], all rows.
+#[inline(always)]
+fn column_block<const FMA: bool, const MR: usize, const NR: usize>(
+    a: &[f32],
+    m: usize,
+    k: usize,
+    bt: &[f32],
+    n: usize,
+    out: &mut [f32],
+    j0: usize,
+) {
+    let mut i0 = 0;
+    while i0 + MR <= m {
+        let mut acc = [[0f32; NR]; MR];
+        for (r, acc_r) in acc.iter_mut().enumerate() {
+            acc_r.copy_from_slice(&out[(i0 + r) * n + j0..][..NR]);
+        }
+        let rows: [&[f32]; MR] = std::array::from_fn(|r| &a[(i0 + r) * k..][..k]);
+        for kk in 0..k {
+            let b = &bt[kk * n + j0..][..NR];
+            for (acc_r, row) in acc.iter_mut().zip(&rows) {
+                let av = row[kk];
+                for c in 0..NR {
+                    acc_r[c] = madd::<FMA>(av, b[c], acc_r[c]);
+                }
+            }
+        }
+        for (r, acc_r) in acc.iter().enumerate() {
+            out[(i0 + r) * n + j0..][..NR].copy_from_slice(acc_r);
+        }
+        i0 += MR;
+    }
+    while i0 < m {
+        let mut acc = [0f32; NR];
+        acc.copy_from_slice(&out[i0 * n + j0..][..NR]);
+        let row = &a[i0 * k..][..k];
+        for (kk, &av) in row.iter().enumerate() {
+            let b = &bt[kk * n + j0..][..NR];
+            for c in 0..NR {
+                acc[c] = madd::<FMA>(av, b[c], acc[c]);
+            }
+        }
+        out[i0 * n + j0..][..NR].copy_from_slice(&acc);
+        i0 += 1;
+    }
+}
+
+/// e^x for f32, branch-free: Cephes' `expf` (range reduction by ln 2, degree-6 polynomial, relative
+/// error below 1e-7), input clamped to [−87, 88]. The same function as the fused LSTM cell of the
+/// candle path (`sgan::lstm`), so both paths evaluate the same nonlinearity; deliberately without
+/// `mul_add`, so that its value does not depend on the instruction set.
+#[inline(always)]
+fn exp_f32(x: f32) -> f32 {
+    const LN2_HI: f32 = 0.693_359_4;
+    const LN2_LO: f32 = -2.121_944_4e-4;
+    // 1.5 · 2^23: adding it rounds to the nearest integer n, kept in the low mantissa bits
+    const ROUND: f32 = 12_582_912.0;
+    let x = x.clamp(-87.0, 88.0);
+    let t = x * std::f32::consts::LOG2_E + ROUND;
+    let n = t - ROUND;
+    let r = x - n * LN2_HI - n * LN2_LO;
+    let p = 1.987_569_1e-4_f32;
+    let p = p * r + 1.398_199_9e-3;
+    let p = p * r + 8.333_452e-3;
+    let p = p * r + 4.166_579_6e-2;
+    let p = p * r + 1.666_666_5e-1;
+    let p = p * r + 0.5;
+    let e = p * r * r + r + 1.0;
+    // 2^n from the bits of t: (n + 127) << 23, n in [−126, 127]
+    let two_n = (t.to_bits().wrapping_sub(ROUND.to_bits()).wrapping_add(127)) << 23;
+    e * f32::from_bits(two_n)
+}
+
+#[inline(always)]
+fn sigmoid_f32(x: f32) -> f32 {
+    1.0 / (1.0 + exp_f32(-x))
+}
+
+#[inline(always)]
+fn tanh_f32(x: f32) -> f32 {
+    2.0 * sigmoid_f32(2.0 * x) - 1.0
+}
+
+/// The LSTM pointwise step for `rows` rows: `gates (rows, 4h)` with blocks i, f, g, o per row
+/// (PyTorch order), state `c`, `h` `(rows, h)` updated in place:
+/// `c' = σ(f) c + σ(i) tanh(g)`, `h' = σ(o) tanh(c')`.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // one counter over equal-length slices vectorises; a 6-way zip does not
+pub(super) fn lstm_cell(gates: &[f32], c: &mut [f32], h: &mut [f32], rows: usize, hd: usize) {
+    for r in 0..rows {
+        let g = &gates[r * 4 * hd..][..4 * hd];
+        let (gi, gf, gg, go) = (&g[..hd], &g[hd..2 * hd], &g[2 * hd..3 * hd], &g[3 * hd..]);
+        let cr = &mut c[r * hd..][..hd];
+        let hr = &mut h[r * hd..][..hd];
+        for u in 0..hd {
+            let cn = sigmoid_f32(gf[u]) * cr[u] + sigmoid_f32(gi[u]) * tanh_f32(gg[u]);
+            cr[u] = cn;
+            hr[u] = sigmoid_f32(go[u]) * tanh_f32(cn);
+        }
+    }
+}
+
+/// `Σ a_i b_i` over equal-length slices with 8 partial sums (vectorised; the summation order is
+/// fixed, so the result does not depend on the instruction set beyond fusing).
+#[inline(always)]
+pub(super) fn dot<const FMA: bool>(a: &[f32], b: &[f32]) -> f32 {
+    let len = a.len().min(b.len());
+    let (a, b) = (&a[..len], &b[..len]);
+    let mut acc = [0f32; 8];
+    let mut ca = a.chunks_exact(8);
+    let mut cb = b.chunks_exact(8);
+    for (x, y) in (&mut ca).zip(&mut cb) {
+        for l in 0..8 {
+            acc[l] = madd::<FMA>(x[l], y[l], acc[l]);
+        }
+    }
+    let mut s = 0f32;
+    for (x, y) in ca.remainder().iter().zip(cb.remainder()) {
+        s = madd::<FMA>(*x, *y, s);
+    }
+    ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + s
+}
+
+/// `x = max(x, 0)` elementwise.
+#[inline(always)]
+pub(super) fn relu(x: &mut [f32]) {
+    for v in x {
+        *v = v.max(0.0);
+    }
+}
+
+/// Pair rows of SGAN pooling for one ego: `out[j] = max(u[j] − v_i, 0)` for the `p` rows of `u`
+/// (`(p, hid)`), `v_i` of length `hid`.
+#[inline(always)]
+pub(super) fn relu_sub_rows(u: &[f32], v_i: &[f32], out: &mut [f32], p: usize, hid: usize) {
+    let v_i = &v_i[..hid];
+    for j in 0..p {
+        let uj = &u[j * hid..][..hid];
+        let oj = &mut out[j * hid..][..hid];
+        for ((o, &a), &b) in oj.iter_mut().zip(uj).zip(v_i) {
+            *o = (a - b).max(0.0);
+        }
+    }
+}
+
+/// `out[c] = max(out[c], max_j y[j][c])` over the `p` rows of `y` `(p, width)`.
+#[inline(always)]
+pub(super) fn max_rows(y: &[f32], out: &mut [f32], p: usize, width: usize) {
+    let out = &mut out[..width];
+    for j in 0..p {
+        for (o, &v) in out.iter_mut().zip(&y[j * width..][..width]) {
+            *o = o.max(v);
+        }
+    }
+}
+
+/// A throughput probe: `iters` rounds of 16 independent 8-lane multiply-add chains (enough chains
+/// to cover the FMA latency on two ports). Returns a sum of the lanes so the work is not removed.
+#[inline(always)]
+pub(super) fn fma_probe<const FMA: bool>(iters: usize, seed: f32) -> f32 {
+    let mut acc = [[0f32; 8]; 16];
+    for (i, a) in acc.iter_mut().enumerate() {
+        for (l, v) in a.iter_mut().enumerate() {
+            *v = seed + (i * 8 + l) as f32 * 1e-3;
+        }
+    }
+    let (x, y) = (0.999_999_f32, 1e-7_f32 * seed);
+    for _ in 0..iters {
+        for a in acc.iter_mut() {
+            for v in a.iter_mut() {
+                *v = madd::<FMA>(*v, x, y);
+            }
+        }
+    }
+    acc.iter().flatten().sum()
+}
+
+/// Multiply-adds (hence ×2 FLOPs) per round of [`fma_probe`].
+pub(super) const FMA_PROBE_LANES: usize = 16 * 8;

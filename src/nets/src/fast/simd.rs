@@ -1,0 +1,288 @@
+//! Runtime dispatch of the [`super::kernels`] to AVX-512F or AVX2 + FMA builds, the only `unsafe`
+//! of the fast path.
+//!
+//! The workspace builds for the baseline x86-64 target (SSE2: 4 lanes, no FMA). The kernels are
+//! `#[inline(always)]` generic functions; here each is instantiated inside functions compiled with
+//! `#[target_feature(enable = "avx512f,avx2,fma")]` (16 lanes) and `"avx2,fma"` (8 lanes, fused
+//! multiply-add), and the widest build the CPU reports is called; otherwise the portable
+//! instantiation runs. The choice is made once per process ([`level`]); `NEUROSYM_FAST_SIMD=avx2`
+//! or `=portable` caps it (for comparison).
+
+#![allow(unsafe_code)]
+
+use std::sync::OnceLock;
+
+use super::kernels as k;
+
+/// Which kernel build runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SimdLevel {
+    /// AVX-512F (16 lanes) with FMA (x86-64, detected at run time).
+    Avx512,
+    /// AVX2 with FMA (x86-64, detected at run time).
+    Avx2Fma,
+    /// The baseline target's instructions (SSE2 on x86-64), multiply and add unfused.
+    Portable,
+}
+
+impl SimdLevel {
+    /// A short name for reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Avx512 => "avx512f",
+            Self::Avx2Fma => "avx2+fma",
+            Self::Portable => "portable",
+        }
+    }
+}
+
+/// The kernel build this process uses: the widest the CPU supports, or a narrower one named by
+/// `NEUROSYM_FAST_SIMD` (`avx2`, `portable`); detected once.
+pub fn level() -> SimdLevel {
+    static LEVEL: OnceLock<SimdLevel> = OnceLock::new();
+    *LEVEL.get_or_init(|| {
+        let cap = std::env::var("NEUROSYM_FAST_SIMD").unwrap_or_default();
+        if cap == "portable" {
+            return SimdLevel::Portable;
+        }
+        #[cfg(target_arch = "x86_64")]
+        {
+            let avx2 =
+                std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma");
+            if avx2 && cap != "avx2" && std::is_x86_feature_detected!("avx512f") {
+                return SimdLevel::Avx512;
+            }
+            if avx2 {
+                return SimdLevel::Avx2Fma;
+            }
+        }
+        SimdLevel::Portable
+    })
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::k;
+
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) fn gemm_acc(a: &[f32], m: usize, kd: usize, bt: &[f32], n: usize, out: &mut [f32]) {
+        k::gemm_acc::<true, 4>(a, m, kd, bt, n, out);
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) fn lstm_cell(gates: &[f32], c: &mut [f32], h: &mut [f32], rows: usize, hd: usize) {
+        k::lstm_cell(gates, c, h, rows, hd);
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) fn dot(a: &[f32], b: &[f32]) -> f32 {
+        k::dot::<true>(a, b)
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) fn relu_sub_rows(u: &[f32], v_i: &[f32], out: &mut [f32], p: usize, hid: usize) {
+        k::relu_sub_rows(u, v_i, out, p, hid);
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) fn relu(x: &mut [f32]) {
+        k::relu(x);
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) fn max_rows(y: &[f32], out: &mut [f32], p: usize, width: usize) {
+        k::max_rows(y, out, p, width);
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) fn fma_probe(iters: usize, seed: f32) -> f32 {
+        k::fma_probe::<true>(iters, seed)
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use super::k;
+
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    pub(super) fn gemm_acc(a: &[f32], m: usize, kd: usize, bt: &[f32], n: usize, out: &mut [f32]) {
+        k::gemm_acc::<true, 8>(a, m, kd, bt, n, out);
+    }
+
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    pub(super) fn lstm_cell(gates: &[f32], c: &mut [f32], h: &mut [f32], rows: usize, hd: usize) {
+        k::lstm_cell(gates, c, h, rows, hd);
+    }
+
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    pub(super) fn dot(a: &[f32], b: &[f32]) -> f32 {
+        k::dot::<true>(a, b)
+    }
+
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    pub(super) fn relu_sub_rows(u: &[f32], v_i: &[f32], out: &mut [f32], p: usize, hid: usize) {
+        k::relu_sub_rows(u, v_i, out, p, hid);
+    }
+
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    pub(super) fn relu(x: &mut [f32]) {
+        k::relu(x);
+    }
+
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    pub(super) fn max_rows(y: &[f32], out: &mut [f32], p: usize, width: usize) {
+        k::max_rows(y, out, p, width);
+    }
+
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    pub(super) fn fma_probe(iters: usize, seed: f32) -> f32 {
+        k::fma_probe::<true>(iters, seed)
+    }
+}
+
+/// Calls the `avx512::` or `avx2::` build of a kernel when [`level`] says so, else the portable
+/// expression.
+macro_rules! dispatch {
+    ($f:ident ( $($arg:expr),* ), $portable:expr) => {{
+        #[cfg(target_arch = "x86_64")]
+        match level() {
+            // SAFETY: `level()` returns `Avx512` only after `is_x86_feature_detected!` reported
+            // `avx512f`, `avx2` and `fma` on this CPU, the features the called function is compiled for.
+            SimdLevel::Avx512 => return unsafe { avx512::$f($($arg),*) },
+            // SAFETY: as above, `Avx2Fma` only after `avx2` and `fma` were detected.
+            SimdLevel::Avx2Fma => return unsafe { avx2::$f($($arg),*) },
+            SimdLevel::Portable => {}
+        }
+        $portable
+    }};
+}
+
+/// `out (m, n) += a (m, k) · bt (k, n)` (row-major).
+pub fn gemm_acc(a: &[f32], m: usize, kd: usize, bt: &[f32], n: usize, out: &mut [f32]) {
+    dispatch!(
+        gemm_acc(a, m, kd, bt, n, out),
+        k::gemm_acc::<false, 4>(a, m, kd, bt, n, out)
+    )
+}
+
+/// LSTM pointwise step (see [`k::lstm_cell`]).
+pub(super) fn lstm_cell(gates: &[f32], c: &mut [f32], h: &mut [f32], rows: usize, hd: usize) {
+    dispatch!(
+        lstm_cell(gates, c, h, rows, hd),
+        k::lstm_cell(gates, c, h, rows, hd)
+    )
+}
+
+/// Dot product with 8 partial sums.
+pub(super) fn dot(a: &[f32], b: &[f32]) -> f32 {
+    dispatch!(dot(a, b), k::dot::<false>(a, b))
+}
+
+/// `out[j] = max(u[j] − v_i, 0)` for `p` rows of width `hid`.
+pub(super) fn relu_sub_rows(u: &[f32], v_i: &[f32], out: &mut [f32], p: usize, hid: usize) {
+    dispatch!(
+        relu_sub_rows(u, v_i, out, p, hid),
+        k::relu_sub_rows(u, v_i, out, p, hid)
+    )
+}
+
+/// `x = max(x, 0)`.
+pub(super) fn relu(x: &mut [f32]) {
+    dispatch!(relu(x), k::relu(x))
+}
+
+/// Column-wise running max over `p` rows.
+pub(super) fn max_rows(y: &[f32], out: &mut [f32], p: usize, width: usize) {
+    dispatch!(max_rows(y, out, p, width), k::max_rows(y, out, p, width))
+}
+
+/// Runs the FMA throughput probe: `iters` rounds of [`fma_probe_flops_per_iter`] FLOPs; returns a
+/// value that depends on all the work (feed it to `black_box`).
+pub fn fma_probe(iters: usize, seed: f32) -> f32 {
+    dispatch!(fma_probe(iters, seed), k::fma_probe::<false>(iters, seed))
+}
+
+/// FLOPs per round of [`fma_probe`] (one multiply-add = 2 FLOPs).
+pub fn fma_probe_flops_per_iter() -> usize {
+    2 * k::FMA_PROBE_LANES
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn data(len: usize, seed: u32) -> Vec<f32> {
+        let mut s = seed.wrapping_mul(2_654_435_761).max(1);
+        (0..len)
+            .map(|_| {
+                s ^= s << 13;
+                s ^= s >> 17;
+                s ^= s << 5;
+                (s as f32 / u32::MAX as f32) * 2.0 - 1.0
+            })
+            .collect()
+    }
+
+    /// The dispatched gemm against a naive triple loop, on sizes that hit every tile and tail.
+    #[test]
+    fn gemm_matches_naive() {
+        for &(m, kd, n) in &[
+            (1, 1, 1),
+            (5, 3, 7),
+            (4, 32, 128),
+            (9, 24, 512),
+            (13, 512, 8),
+            (6, 40, 64),
+            (3, 7, 25),
+        ] {
+            let a = data(m * kd, 1);
+            let bt = data(kd * n, 2);
+            let init = data(m * n, 3);
+            let mut out = init.clone();
+            gemm_acc(&a, m, kd, &bt, n, &mut out);
+            let mut portable = init.clone();
+            k::gemm_acc::<false, 4>(&a, m, kd, &bt, n, &mut portable);
+            for i in 0..m {
+                for j in 0..n {
+                    let mut s = init[i * n + j] as f64;
+                    for kk in 0..kd {
+                        s += a[i * kd + kk] as f64 * bt[kk * n + j] as f64;
+                    }
+                    let tol = 1e-5 * (kd as f64).sqrt().max(1.0);
+                    assert!(
+                        (out[i * n + j] as f64 - s).abs() < tol,
+                        "({m},{kd},{n}) at {i},{j}"
+                    );
+                    assert!((portable[i * n + j] as f64 - s).abs() < tol);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn dot_and_cell_agree_across_builds() {
+        let a = data(37, 4);
+        let b = data(37, 5);
+        let exact: f64 = a.iter().zip(&b).map(|(x, y)| *x as f64 * *y as f64).sum();
+        assert!((dot(&a, &b) as f64 - exact).abs() < 1e-5);
+        assert!((k::dot::<false>(&a, &b) as f64 - exact).abs() < 1e-5);
+        let gates: Vec<f32> = data(3 * 4 * 8, 6).iter().map(|v| 4.0 * v).collect();
+        let (mut c1, mut h1) = (data(24, 7), vec![0f32; 24]);
+        let (mut c2, mut h2) = (c1.clone(), h1.clone());
+        let c0 = c1.clone();
+        lstm_cell(&gates, &mut c1, &mut h1, 3, 8);
+        k::lstm_cell(&gates, &mut c2, &mut h2, 3, 8);
+        let sig = |x: f32| 1.0 / (1.0 + (-x as f64).exp());
+        for r in 0..3 {
+            for u in 0..8 {
+                let g = |blk: usize| gates[r * 32 + blk * 8 + u];
+                let cn = sig(g(1)) * c0[r * 8 + u] as f64 + sig(g(0)) * (g(2) as f64).tanh();
+                let hn = sig(g(3)) * cn.tanh();
+                assert!((c1[r * 8 + u] as f64 - cn).abs() < 1e-6);
+                assert!((h1[r * 8 + u] as f64 - hn).abs() < 1e-6);
+                assert_eq!(c1[r * 8 + u], c2[r * 8 + u]);
+                assert_eq!(h1[r * 8 + u], h2[r * 8 + u]);
+            }
+        }
+    }
+}
