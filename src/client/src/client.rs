@@ -3,7 +3,11 @@
 //! Predict queries go to one replica at a time, in turn, through the per-replica keys of the
 //! replicas found by [`Discovery`]; with none known they go to the shared key. A query that
 //! times out, finds its replica gone, or is answered `overloaded` / `shutting_down`, is sent
-//! once more to another replica (the retry budget is [`ClientOptions::retries`]).
+//! once more to another replica (the retry budget is [`ClientOptions::retries`]). A query that
+//! reached no replica at all (no reply, no timeout), or whose replica went away during the
+//! attempt, while no other replica is known, though some were before, waits up to one timeout
+//! for a replica to (re)appear before its retry: this is what carries a query over a router
+//! restart or the restart of the only replica.
 //!
 //! Every query uses `ConsolidationMode::None`, so the reply is handed over the moment it
 //! arrives instead of when the query completes (anchors §5), and takes the first reply: the
@@ -148,12 +152,27 @@ impl Client {
             if let Target::Replica(zid) = &target {
                 tried.push(zid.clone());
             }
+            // The attempt reached no replica, or its replica went away meanwhile (a timeout
+            // because the router restarted under it, say).
+            let gone = matches!(err, ClientError::NoReply { .. })
+                || matches!(&target, Target::Replica(zid) if !self.knows(zid));
             let next = match self.pick(&tried) {
-                Target::Shared if target == Target::Shared => return Err(err),
-                // No other replica known: only a replica that has gone (no reply at all) is
-                // worth the shared key, which may reach one not discovered yet. A timeout or
-                // an overload there would most likely hit the same server again.
-                Target::Shared if !matches!(err, ClientError::NoReply { .. }) => return Err(err),
+                Target::Shared if gone => {
+                    // No other replica is known now, though some were: they may be coming
+                    // back (a restarted replica re-declares itself under a new id; a restarted
+                    // router drops every token, then relays them again). So the retry waits
+                    // up to one timeout for a replica, even one tried already (forecasts are
+                    // idempotent); with none, the shared key may still reach a replica not
+                    // discovered yet (once: not if that key failed).
+                    match self.wait_for_target(&tried).await {
+                        Some(zid) => Target::Replica(zid),
+                        None if target == Target::Shared => return Err(err),
+                        None => Target::Shared,
+                    }
+                }
+                // A timeout or an overload: with no other replica known, another try would
+                // most likely hit the same server again.
+                Target::Shared => return Err(err),
                 next => next,
             };
             debug!(cause = %err, from = ?target, to = ?next, "retrying the predict elsewhere");
@@ -208,6 +227,30 @@ impl Client {
             .as_ref()
             .and_then(|d| d.next(tried))
             .map_or(Target::Shared, Target::Replica)
+    }
+
+    /// Whether `zid` is a known replica now (`true` without discovery: nothing is known to
+    /// have gone).
+    fn knows(&self, zid: &str) -> bool {
+        self.inner
+            .discovery
+            .as_ref()
+            .is_none_or(|d| d.replicas().iter().any(|z| z == zid))
+    }
+
+    /// After a query that reached no replica, or whose replica went away: a replica not in `tried` if one appears within
+    /// the timeout, else one already tried that is known again. `None` at once without
+    /// discovery or when no replica was ever known (no server running: nothing to wait for).
+    async fn wait_for_target(&self, tried: &[String]) -> Option<String> {
+        let discovery = self
+            .inner
+            .discovery
+            .as_ref()
+            .filter(|d| d.has_seen_replicas())?;
+        match discovery.wait_next(tried, self.inner.opts.timeout).await {
+            Some(zid) => Some(zid),
+            None => discovery.next(&[]),
+        }
     }
 
     async fn attempt(&self, target: &Target, model: &str, payload: &ZBytes) -> Result<Forecast> {

@@ -6,6 +6,7 @@
 //! delivered first, then every appearance and disappearance), and [`ReplicaSet`] hands out
 //! the replicas in turn.
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::Duration;
 
@@ -90,6 +91,8 @@ impl ReplicaSet {
 struct Shared {
     set: Mutex<ReplicaSet>,
     count: watch::Sender<usize>,
+    /// Whether any replica was ever known (it stays `true` when they all go).
+    seen: AtomicBool,
 }
 
 impl Shared {
@@ -110,7 +113,10 @@ impl Shared {
         };
         let mut set = self.lock();
         let changed = match sample.kind() {
-            SampleKind::Put => set.insert(zid),
+            SampleKind::Put => {
+                self.seen.store(true, Ordering::Relaxed);
+                set.insert(zid)
+            }
             SampleKind::Delete => set.remove(zid),
         };
         if changed {
@@ -136,6 +142,7 @@ impl Discovery {
         let shared = Arc::new(Shared {
             set: Mutex::new(ReplicaSet::new()),
             count,
+            seen: AtomicBool::new(false),
         });
         let on_token = shared.clone();
         let subscriber = session
@@ -159,6 +166,31 @@ impl Discovery {
     /// The next replica in turn that is not in `exclude`.
     pub fn next(&self, exclude: &[String]) -> Option<String> {
         self.shared.lock().next(exclude)
+    }
+
+    /// The next replica in turn that is not in `exclude`, waiting up to `timeout` for one to
+    /// appear when none is known now (a replica restarting, or every token dropped while the
+    /// router restarts); `None` if none appeared in time.
+    pub async fn wait_next(&self, exclude: &[String], timeout: Duration) -> Option<String> {
+        let mut changes = self.shared.count.subscribe();
+        let deadline = tokio::time::Instant::now() + timeout;
+        loop {
+            // Checked after subscribing, so a change between the check and the wait is seen.
+            if let Some(zid) = self.next(exclude) {
+                return Some(zid);
+            }
+            match tokio::time::timeout_at(deadline, changes.changed()).await {
+                Ok(Ok(())) => {}
+                // Out of time (the sender lives in `self.shared`, so `changed` cannot fail).
+                Ok(Err(_)) | Err(_) => return self.next(exclude),
+            }
+        }
+    }
+
+    /// Whether a replica was ever known, even if none is now (they went, or the router that
+    /// relayed their tokens restarted).
+    pub fn has_seen_replicas(&self) -> bool {
+        self.shared.seen.load(Ordering::Relaxed)
     }
 
     /// The known replicas now.

@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 
 use neurosym_client::{Client, ClientError, ClientOptions, Target};
 use neurosym_proto::{Codec, ErrorCode, ErrorReply, Snapshot, keys};
-use support::{client_for, eventually, peer_config, start_server, within};
+use support::{client_for, eventually, peer_config, start_server, start_server_on, within};
 use zenoh::Wait;
 use zenoh::liveliness::LivelinessToken;
 use zenoh::query::Query;
@@ -345,5 +345,46 @@ async fn no_server_means_no_reply_at_once() -> TestResult {
         start.elapsed() < Duration::from_secs(1),
         "no queryable: no wait"
     );
+    Ok(())
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_predict_waits_for_vanished_replicas_to_come_back() -> TestResult {
+    // The only replica goes (as every token does when the router restarts), and a predict is
+    // sent while none is known: it must wait for the replica to come back, not fail at once.
+    let endpoint = support::free_endpoint()?;
+    let first = start_server_on(&endpoint).await?;
+    let mut config = peer_config(&[], &[&endpoint])?;
+    // Reconnect to the endpoint quickly once the new server listens there.
+    config
+        .insert_json5(
+            "connect/retry",
+            r#"{ period_init_ms: 100, period_max_ms: 200, period_increase_factor: 1 }"#,
+        )
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let opts = ClientOptions {
+        timeout: Duration::from_secs(5),
+        ..ClientOptions::default()
+    };
+    let client = within("the client session to open", Client::connect(config, opts)).await??;
+    assert_eq!(client.wait_for_replicas(1, support::WAIT).await, 1);
+    first.stop().await?;
+    eventually("the replica to be dropped", || client.replicas().is_empty()).await?;
+
+    let scene = crossing()?;
+    let predict = {
+        let client = client.clone();
+        tokio::spawn(async move { client.predict(&scene, "cv").await })
+    };
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    assert!(
+        !predict.is_finished(),
+        "the predict did not wait for a replica"
+    );
+    let second = start_server_on(&endpoint).await?;
+    let forecast = within("the predict", predict).await???;
+    assert_eq!(forecast.model.name, "cv");
+    assert_eq!(client.replicas().len(), 1);
+    second.stop().await?;
     Ok(())
 }

@@ -85,7 +85,14 @@ pub struct TestServer {
 
 /// Starts `neurosym_server::run` on a free loopback port; returns once the port is bound.
 pub async fn start_server() -> anyhow::Result<TestServer> {
+    start_server_on(&free_endpoint()?).await
+}
+
+/// Starts `neurosym_server::run` listening on `endpoint` (`tcp/127.0.0.1:<port>`); returns
+/// once the port is bound.
+pub async fn start_server_on(endpoint: &str) -> anyhow::Result<TestServer> {
     init_logs();
+    let endpoint = endpoint.to_string();
     let models = tempfile::tempdir()?;
     let cfg = ServeConfig {
         models_dir: models.path().to_path_buf(),
@@ -93,7 +100,6 @@ pub async fn start_server() -> anyhow::Result<TestServer> {
         workers: 2,
         ..ServeConfig::default()
     };
-    let endpoint = free_endpoint()?;
     let port = port_of(&endpoint)?;
     let (tx, rx) = oneshot::channel::<()>();
     let handle = tokio::spawn(neurosym_server::run(
