@@ -221,7 +221,9 @@ fn parse_arch(s: &str) -> Result<(Architecture, AlphaMode)> {
     })
 }
 
-fn qtc_config(args: &TrainArgs) -> Result<QtcConfig> {
+/// The QTC settings of a run (`--qtc-*`, `--cnd-rule`, `--q12`), validated; the SGAN and DA-RNN
+/// trainers share them.
+pub(crate) fn qtc_config(args: &TrainArgs) -> Result<QtcConfig> {
     let calculus: Calculus = args
         .qtc_calculus
         .parse()
@@ -950,7 +952,14 @@ pub fn train(args: &TrainArgs) -> Result<TrainOutcome> {
     let predictor = predictor_from_bytes(&name, &tmp_bytes)?;
     let mut metrics = BTreeMap::new();
     let wanted: Vec<&str> = args.final_eval.split(',').map(str::trim).collect();
-    for (split, windows) in [("val", &val_w), ("test", &test_w)] {
+    // The test split is sampled with the stream `neurosym-train eval --dataset <scene>` uses (one
+    // per scene), so `eval --seed <seed>` on the written file reproduces the manifest's test numbers.
+    let test_stream = args
+        .dataset
+        .parse::<EthUcyScene>()
+        .map(|scene| scene as u64)
+        .unwrap_or(0);
+    for (split, windows, stream) in [("val", &val_w, 0), ("test", &test_w, test_stream)] {
         if wanted.contains(&split) && !windows.is_empty() {
             let s = evaluate_windows(
                 predictor.as_ref(),
@@ -959,7 +968,7 @@ pub fn train(args: &TrainArgs) -> Result<TrainOutcome> {
                 args.eval_samples,
                 Protocol::Scene,
                 args.seed,
-                0,
+                stream,
             )?;
             writeln!(log, "final {split}: {}", serde_json::to_string(&s)?)?;
             metrics.insert(split.to_string(), s);

@@ -1,6 +1,6 @@
 //! A DA-RNN model file as a [`Predictor`].
 //!
-//! For every agent of a [`PreparedScene`] (T = `obs_len` observed frames, every agent present) the
+//! For every agent of a [`PreparedScene`](crate::predictor::PreparedScene) (T = `obs_len` observed frames, every agent present) the
 //! predictor builds that agent's cluster from the snapshot with the model's radius and n*
 //! ([`neurosym_core::cluster`]): neighbours within the radius at some observed frame, the scene's
 //! static objects (or, when the scene brings none, the objects the model was trained with), padding.

@@ -1,5 +1,5 @@
-//! Runtime dispatch of the [`super::kernels`] to AVX-512F or AVX2 + FMA builds, the only `unsafe`
-//! of the fast path.
+//! Runtime dispatch of the kernels (the private module `fast::kernels`) to AVX-512F or AVX2 + FMA
+//! builds, the only `unsafe` of the fast path.
 //!
 //! The workspace builds for the baseline x86-64 target (SSE2: 4 lanes, no FMA). The kernels are
 //! `#[inline(always)]` generic functions; here each is instantiated inside functions compiled with

@@ -19,7 +19,6 @@ use candle_nn::{VarBuilder, VarMap};
 use neurosym_core::cluster::{ClusterConfig, ClusterWindow};
 use neurosym_core::dataset::data_root;
 use neurosym_core::metrics::MetricSummary;
-use neurosym_core::qtc::{Calculus, CndRule, Q12Rule, QtcConfig};
 use neurosym_core::rng::Rng;
 use neurosym_nets::darnn::init::tf_init;
 use neurosym_nets::darnn::{Darnn, DarnnBatch, DarnnConfig, DarnnPredictor};
@@ -34,7 +33,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{DarnnMetrics, JRDB_CAFE, cafe_objects, load_cafe, metrics};
 use crate::batch::Loader;
-use crate::trainer::{TrainArgs, TrainOutcome};
+use crate::trainer::{TrainArgs, TrainOutcome, qtc_config};
 
 const CHECKPOINT_KEY: &str = "neurosym.darnn-checkpoint";
 
@@ -65,34 +64,6 @@ struct CheckpointMeta {
 /// Whether `--arch` names a DA-RNN architecture.
 pub fn is_darnn_arch(arch: &str) -> bool {
     matches!(arch, "darnn" | "neurosym-darnn")
-}
-
-/// The QTC settings of the run (the same flags as the SGAN trainer).
-pub fn qtc_config(args: &TrainArgs) -> Result<QtcConfig> {
-    let calculus: Calculus = args
-        .qtc_calculus
-        .parse()
-        .map_err(|e| anyhow::anyhow!("--qtc-calculus: {e}"))?;
-    let cnd_rule = match args.cnd_rule.as_str() {
-        "dominance" => CndRule::Dominance,
-        "continuity" => CndRule::Continuity,
-        other => bail!("--cnd-rule {other:?}: expected dominance or continuity"),
-    };
-    let q12_rule = match args.q12.as_str() {
-        "projection" => Q12Rule::Projection,
-        "distance" => Q12Rule::Distance,
-        other => bail!("--q12 {other:?}: expected projection or distance"),
-    };
-    let cfg = QtcConfig {
-        calculus,
-        threshold: args.qtc_threshold,
-        q12_rule,
-        cnd_rule,
-        ..QtcConfig::default()
-    };
-    cfg.validate()
-        .map_err(|e| anyhow::anyhow!("QTC settings: {e}"))?;
-    Ok(cfg)
 }
 
 /// The model configuration of a run.
