@@ -15,11 +15,13 @@ async fn shutdown_answers_every_accepted_query() -> anyhow::Result<()> {
     cfg.max_batch = 1;
     let mut server = start_server(cfg).await?;
 
-    const N: usize = 12;
+    // Heavy enough that the queue cannot drain before every query is in: 24 scenes of 128 agents
+    // (tens of ms each on the fast inference path, one worker).
+    const N: usize = 24;
     let mut tasks = tokio::task::JoinSet::new();
     for i in 0..N {
         let client = server.client.clone();
-        let snapshot = crowd_with(&format!("drain-{i}"), 32, 20, Some(i as u64), None);
+        let snapshot = crowd_with(&format!("drain-{i}"), 128, 20, Some(i as u64), None);
         tasks.spawn(async move {
             let bytes = Codec::Bincode.encode(&snapshot)?;
             let replies = client
