@@ -53,24 +53,8 @@ impl Discriminator {
     /// Scores whole trajectories: absolute positions and displacements `(seq_len, n, 2)` (obs + pred,
     /// real or fake) -> `(n, 1)`, every score ≥ 0.
     pub fn forward(&self, traj: &Tensor, traj_rel: &Tensor, scenes: &SceneIndex) -> Result<Tensor> {
-        let n = scenes.num_agents();
-        let expected = [self.seq_len, n, 2];
-        if traj.dims() != expected || traj_rel.dims() != expected {
-            return Err(Error::Input(format!(
-                "discriminator expects traj and traj_rel {expected:?}, got {:?} and {:?}",
-                traj.dims(),
-                traj_rel.dims()
-            )));
-        }
-        // (seq_len, n, 2) -> (n, h)
-        let final_h = self.encoder.forward(traj_rel)?;
-        let input = match &self.pool_net {
-            None => final_h,
-            // (n, h), (n, 2) -> (n, h)
-            Some(pool) => pool.forward(&final_h, &traj.get(0)?, scenes)?,
-        };
-        // (n, h) -> (n, 1)
-        Ok(self.real_classifier.forward(&input)?)
+        // (n, 1): the classifier's final ReLU on its last Linear
+        Ok(self.forward_logits(traj, traj_rel, scenes)?.relu()?)
     }
 
     /// As [`Discriminator::forward`], but returns the classifier's last Linear before its ReLU
@@ -94,9 +78,11 @@ impl Discriminator {
                 traj_rel.dims()
             )));
         }
+        // (seq_len, n, 2) -> (n, h)
         let final_h = self.encoder.forward(traj_rel)?;
         let mut x = match &self.pool_net {
             None => final_h,
+            // (n, h), (n, 2) -> (n, h)
             Some(pool) => pool.forward(&final_h, &traj.get(0)?, scenes)?,
         };
         let layers = self.real_classifier.layers();
