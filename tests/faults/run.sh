@@ -27,6 +27,7 @@ RATE="${FAULTS_RATE:-40}"             # queries per second
 DURATION="${FAULTS_DURATION:-12}"     # measured seconds per phase
 AT="${FAULTS_AT:-4}"                  # seconds after the load starts when the fault hits
 TIMEOUT_MS="${FAULTS_TIMEOUT_MS:-2000}"
+PHASES="${FAULTS_PHASES:-steady kill router cut model corrupt}"  # a phase may repeat
 REPORT="${FAULTS_REPORT:-${CARGO_TARGET_DIR:-$ROOT/target}/faults-report.md}"
 MODEL_FILE="${FAULTS_MODEL:-$ROOT/../shared/reference/sgan-released/sgan-20vp-20/zara1_12.safetensors}"
 TAG="${FAULTS_TAG:-$$}"
@@ -207,7 +208,7 @@ start_router
 start_server 1
 start_server 2
 settled steady || die "the replicas did not come up (logs in $WORK; set KEEP_WORK=1 to keep them)"
-for p in steady kill router cut model corrupt; do phase "$p"; done
+for p in $PHASES; do phase "$p"; done
 
 {
   echo "Fault tests ($(date -u +%Y-%m-%dT%H:%MZ)): router + 2 replicas + 1 client in network namespaces;"

@@ -3,11 +3,14 @@
 //! Predict queries go to one replica at a time, in turn, through the per-replica keys of the
 //! replicas found by [`Discovery`]; with none known they go to the shared key. A query that
 //! times out, finds its replica gone, or is answered `overloaded` / `shutting_down`, is sent
-//! once more to another replica (the retry budget is [`ClientOptions::retries`]). A query that
-//! reached no replica at all (no reply, no timeout), or whose replica went away during the
-//! attempt, while no other replica is known, though some were before, waits up to one timeout
-//! for a replica to (re)appear before its retry: this is what carries a query over a router
-//! restart or the restart of the only replica.
+//! once more to another replica (the retry budget is [`ClientOptions::retries`]); a timeout
+//! with no other replica known goes to the same replica again (the query or its reply may have
+//! been dropped with a link). A query that reached no replica at all (no reply, no timeout) was
+//! in flight nowhere, so sending it again costs no retry; with retries on, the predict is
+//! bounded by its deadline instead, `(retries + 2) × timeout`. A query that reached no replica,
+//! or whose replica went away during the attempt, while no other replica is known, though some
+//! were before, waits up to one timeout for a replica to (re)appear before it is sent again:
+//! this is what carries a query over a router restart or the restart of the only replica.
 //!
 //! Every query uses `ConsolidationMode::None`, so the reply is handed over the moment it
 //! arrives instead of when the query completes (anchors §5), and takes the first reply: the
@@ -138,24 +141,45 @@ impl Client {
         check_model(model)?;
         // Encoded once: a retry sends the very same bytes.
         let payload = ZBytes::from(self.inner.opts.codec.encode(snapshot)?);
+        let timeout = self.inner.opts.timeout;
+        let mut retries_left = self.inner.opts.retries;
+        // Attempts that reached no replica cost no retry (unless retries are off), so the whole
+        // predict is bounded by time instead: every attempt the budget allows, plus one
+        // timeout of waiting.
+        let now = tokio::time::Instant::now();
+        let budget = timeout.saturating_mul(retries_left.saturating_add(2));
+        let deadline = now
+            .checked_add(budget)
+            .unwrap_or_else(|| now + Duration::from_secs(365 * 24 * 3600));
         let mut tried: Vec<String> = Vec::new();
         let mut target = self.pick(&tried);
-        let mut retries_left = self.inner.opts.retries;
         loop {
             let err = match self.attempt(&target, model, &payload).await {
                 Ok(forecast) => return Ok(forecast),
                 Err(err) => err,
             };
-            if retries_left == 0 || !err.is_retryable_elsewhere() {
+            if self.inner.opts.retries == 0
+                || !err.is_retryable_elsewhere()
+                || tokio::time::Instant::now() >= deadline
+            {
                 return Err(err);
+            }
+            // A query that no queryable received (`NoReply`: the route was not there, say
+            // while a router relays the replicas' declarations again) was not in flight
+            // anywhere, so sending it again costs no retry.
+            let reached_none = matches!(err, ClientError::NoReply { .. });
+            if !reached_none {
+                if retries_left == 0 {
+                    return Err(err);
+                }
+                retries_left -= 1;
             }
             if let Target::Replica(zid) = &target {
                 tried.push(zid.clone());
             }
             // The attempt reached no replica, or its replica went away meanwhile (a timeout
             // because the router restarted under it, say).
-            let gone = matches!(err, ClientError::NoReply { .. })
-                || matches!(&target, Target::Replica(zid) if !self.knows(zid));
+            let gone = reached_none || matches!(&target, Target::Replica(zid) if !self.knows(zid));
             let next = match self.pick(&tried) {
                 Target::Shared if gone => {
                     // No other replica is known now, though some were: they may be coming
@@ -164,19 +188,28 @@ impl Client {
                     // up to one timeout for a replica, even one tried already (forecasts are
                     // idempotent); with none, the shared key may still reach a replica not
                     // discovered yet (once: not if that key failed).
-                    match self.wait_for_target(&tried).await {
+                    match self.wait_for_target(&tried, deadline).await {
                         Some(zid) => Target::Replica(zid),
                         None if target == Target::Shared => return Err(err),
                         None => Target::Shared,
                     }
                 }
-                // A timeout or an overload: with no other replica known, another try would
-                // most likely hit the same server again.
+                // A timeout with no other replica known, from a replica still (or again)
+                // known: the query or its reply may have been lost with a link (a router
+                // restart drops what it was relaying, and the replica can be back before its
+                // peers), so it goes to the same replica again.
+                Target::Shared if matches!(err, ClientError::Timeout { .. }) => {
+                    match self.pick(&[]) {
+                        Target::Shared => return Err(err),
+                        again => again,
+                    }
+                }
+                // An overload or a shutdown with no other replica known: another try would
+                // hit the same server again.
                 Target::Shared => return Err(err),
                 next => next,
             };
             debug!(cause = %err, from = ?target, to = ?next, "retrying the predict elsewhere");
-            retries_left -= 1;
             target = next;
         }
     }
@@ -238,16 +271,26 @@ impl Client {
             .is_none_or(|d| d.replicas().iter().any(|z| z == zid))
     }
 
-    /// After a query that reached no replica, or whose replica went away: a replica not in `tried` if one appears within
-    /// the timeout, else one already tried that is known again. `None` at once without
+    /// After a query that reached no replica, or whose replica went away: a replica not in
+    /// `tried` if one appears within the timeout (and before `deadline`), else one already
+    /// tried that is known again. `None` at once without
     /// discovery or when no replica was ever known (no server running: nothing to wait for).
-    async fn wait_for_target(&self, tried: &[String]) -> Option<String> {
+    async fn wait_for_target(
+        &self,
+        tried: &[String],
+        deadline: tokio::time::Instant,
+    ) -> Option<String> {
         let discovery = self
             .inner
             .discovery
             .as_ref()
             .filter(|d| d.has_seen_replicas())?;
-        match discovery.wait_next(tried, self.inner.opts.timeout).await {
+        let wait = self
+            .inner
+            .opts
+            .timeout
+            .min(deadline.saturating_duration_since(tokio::time::Instant::now()));
+        match discovery.wait_next(tried, wait).await {
             Some(zid) => Some(zid),
             None => discovery.next(&[]),
         }

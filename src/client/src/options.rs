@@ -19,11 +19,13 @@ pub struct ClientOptions {
     /// is the compact and fast choice for Rust; JSON is there for debugging and parity with
     /// other languages. Control replies (models, health, stats) are JSON regardless.
     pub codec: Codec,
-    /// How long one attempt waits for its reply. A retry gets a fresh timeout, so a predict
-    /// with one retry may take up to twice this.
+    /// How long one attempt waits for its reply. A retry gets a fresh timeout; a predict
+    /// takes at most `(retries + 2) ×` this (with `retries` = 0, one timeout).
     pub timeout: Duration,
-    /// How many times a failed predict is sent again, each time to a replica not tried yet,
-    /// when the failure is worth it (timeout, replica gone, `overloaded`, `shutting_down`).
+    /// How many times a failed predict is sent again, each time to a replica not tried yet
+    /// (the same one after a timeout when no other is known), when the failure is worth it
+    /// (timeout, replica gone, `overloaded`, `shutting_down`). An attempt that reached no
+    /// replica at all costs no retry. 0 turns re-sending off: one attempt, whatever happens.
     /// Forecasts are idempotent (same request, same seed, same answer), so a retry is safe.
     pub retries: u32,
     /// Largest reply payload accepted, in bytes.

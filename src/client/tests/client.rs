@@ -178,6 +178,9 @@ enum Fake {
     Stalled,
     /// Answers with this error code.
     Refuses(ErrorCode),
+    /// Keeps its first query unanswered (one lost with a link), answers the others with
+    /// this error code.
+    DropsFirstThenRefuses(ErrorCode),
 }
 
 /// A fake replica: its own session listening on a free port, a liveliness token, and,
@@ -208,9 +211,14 @@ async fn fake_replica(zid: &str, mode: Fake) -> anyhow::Result<FakeReplica> {
             .declare_queryable(keys::replica_predict_any(zid))
             .complete(true)
             .callback(move |query: Query| {
-                hits.fetch_add(1, Ordering::SeqCst);
-                match mode {
-                    Fake::Refuses(code) => {
+                let hit = hits.fetch_add(1, Ordering::SeqCst);
+                let refuse = match mode {
+                    Fake::Refuses(code) => Some(code),
+                    Fake::DropsFirstThenRefuses(code) if hit > 0 => Some(code),
+                    _ => None,
+                };
+                match refuse {
+                    Some(code) => {
                         let body = serde_json::to_vec(&ErrorReply::new("", code, "fake")).unwrap();
                         query
                             .reply_err(body)
@@ -218,7 +226,7 @@ async fn fake_replica(zid: &str, mode: Fake) -> anyhow::Result<FakeReplica> {
                             .wait()
                             .unwrap();
                     }
-                    _ => held.lock().unwrap().push(query),
+                    None => held.lock().unwrap().push(query),
                 }
             })
             .background()
@@ -387,4 +395,67 @@ async fn a_predict_waits_for_vanished_replicas_to_come_back() -> TestResult {
     assert_eq!(client.replicas().len(), 1);
     second.stop().await?;
     Ok(())
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_timeout_with_no_other_replica_is_retried_on_the_same_one() -> TestResult {
+    // A router restart can drop a query in flight, and bring its replica back before the
+    // others: the timed-out query then goes to the same replica again instead of failing.
+    // The fake answers the second query with `bad_request`, which proves it got the retry.
+    let fake = fake_replica(
+        "lonereplica",
+        Fake::DropsFirstThenRefuses(ErrorCode::BadRequest),
+    )
+    .await?;
+    let opts = ClientOptions {
+        timeout: Duration::from_millis(300),
+        ..ClientOptions::default()
+    };
+    let client = client_for(&[&fake.endpoint], opts, 1).await?;
+    let err = within("predict", client.predict(&crossing()?, "cv"))
+        .await?
+        .unwrap_err();
+    assert_eq!(err.code(), Some(ErrorCode::BadRequest), "{err}");
+    assert_eq!(fake.hits.load(Ordering::SeqCst), 2);
+    fake.held.lock().unwrap().clear();
+    fake.session
+        .close()
+        .await
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    Ok(())
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_query_that_reached_no_replica_costs_no_retry() -> TestResult {
+    // The stalled replica takes the only retry (a timeout); the vanished one is then found
+    // without a queryable (no reply at all), which must not end the predict: the query was
+    // in flight nowhere, so it goes on to the real server.
+    let server = start_server().await?;
+    let stalled = fake_replica("stalledreplica", Fake::Stalled).await?;
+    let vanished = fake_replica("vanishedreplica", Fake::Vanished).await?;
+    let opts = ClientOptions {
+        timeout: Duration::from_millis(300),
+        ..ClientOptions::default()
+    };
+    let client = client_for(
+        &[&server.endpoint, &stalled.endpoint, &vanished.endpoint],
+        opts,
+        3,
+    )
+    .await?;
+    let scene = crossing()?;
+    // Round robin starts every replica in turn, so some predict meets stalled → vanished
+    // → server, or vanished → stalled → server; each must end with a forecast.
+    for _ in 0..6 {
+        within("predict", client.predict(&scene, "cv")).await??;
+    }
+    assert!(stalled.hits.load(Ordering::SeqCst) >= 1);
+    stalled.held.lock().unwrap().clear();
+    for fake in [stalled, vanished] {
+        fake.session
+            .close()
+            .await
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+    }
+    server.stop().await
 }
