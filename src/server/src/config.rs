@@ -22,6 +22,9 @@ pub struct ServeConfig {
     pub default_model: String,
     /// Inference worker threads (each runs one batch at a time).
     pub workers: usize,
+    /// Pin worker `i` to the `i`-th core the process may run on (modulo their number), so
+    /// the workers neither migrate nor pile onto one core (Linux; elsewhere ignored).
+    pub pin_workers: bool,
     /// Requests that may wait for a worker; past it, requests are answered `overloaded`.
     pub queue_capacity: usize,
     /// Most requests run in one forward pass.
@@ -46,6 +49,7 @@ impl Default for ServeConfig {
             poll_interval_ms: 1000,
             default_model: "default".into(),
             workers: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            pin_workers: false,
             queue_capacity: 256,
             max_batch: 32,
             max_batch_wait_us: 0,

@@ -35,6 +35,10 @@ pub struct ServeArgs {
     /// [default: available cores].
     #[arg(long, env = "NEUROSYM_WORKERS", value_name = "N")]
     pub workers: Option<usize>,
+    /// Pin inference worker i to the i-th allowed core (modulo their number), so workers
+    /// neither migrate nor share a core while another idles; Linux only [default: false].
+    #[arg(long, env = "NEUROSYM_PIN_WORKERS", value_name = "BOOL", action = clap::ArgAction::Set)]
+    pub pin_workers: Option<bool>,
     /// Requests that may wait for a worker. Larger absorbs bursts but lets latency grow under
     /// overload; past it requests get `overloaded` at once [default: 256].
     #[arg(long, env = "NEUROSYM_QUEUE_CAPACITY", value_name = "N")]
@@ -119,6 +123,7 @@ impl ServeArgs {
         set(&mut cfg.poll_interval_ms, &self.poll_interval_ms);
         set(&mut cfg.default_model, &self.default_model);
         set(&mut cfg.workers, &self.workers);
+        set(&mut cfg.pin_workers, &self.pin_workers);
         set(&mut cfg.queue_capacity, &self.queue_capacity);
         set(&mut cfg.max_batch, &self.max_batch);
         set(&mut cfg.max_batch_wait_us, &self.max_batch_wait_us);

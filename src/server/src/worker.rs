@@ -16,7 +16,7 @@ use std::time::Instant;
 
 use neurosym_nets::predictor::{PredictJob, Prediction};
 use neurosym_proto::{Snapshot, Timings};
-use tracing::{error, warn};
+use tracing::{debug, error, warn};
 
 use crate::config::ServeConfig;
 use crate::error::ServeError;
@@ -59,11 +59,25 @@ impl WorkerPool {
     /// Starts `ctx.cfg.workers` threads named `neurosym-worker-<i>`.
     pub fn spawn(ctx: Arc<WorkerContext>) -> std::io::Result<Self> {
         let mut handles = Vec::with_capacity(ctx.cfg.workers);
+        let cores = if ctx.cfg.pin_workers {
+            affinity::allowed_cores()
+        } else {
+            Vec::new()
+        };
         for i in 0..ctx.cfg.workers {
             let thread_ctx = ctx.clone();
+            let core = (!cores.is_empty()).then(|| cores[i % cores.len()]);
             let spawned = std::thread::Builder::new()
                 .name(format!("neurosym-worker-{i}"))
-                .spawn(move || work(&thread_ctx));
+                .spawn(move || {
+                    if let Some(core) = core {
+                        match affinity::pin_current_thread(core) {
+                            Ok(()) => debug!(worker = i, core, "worker pinned"),
+                            Err(e) => warn!(worker = i, core, cause = %e, "cannot pin the worker; it runs unpinned"),
+                        }
+                    }
+                    work(&thread_ctx)
+                });
             match spawned {
                 Ok(handle) => handles.push(handle),
                 Err(e) => {
@@ -238,6 +252,70 @@ fn reply(r: Ready, prediction: &Prediction, model: &ServedModel, timings: Timing
         Err(err) => {
             error!(model = %model.name(), cause = %err, "cannot build the forecast");
             responder.send_error(&err);
+        }
+    }
+}
+
+/// Pinning worker threads to cores (Linux `sched_{get,set}affinity`; elsewhere nothing).
+mod affinity {
+    /// The cores this process may run on, ascending (empty where unknown or unsupported).
+    #[cfg(target_os = "linux")]
+    #[allow(unsafe_code)]
+    pub fn allowed_cores() -> Vec<usize> {
+        // SAFETY: `set` is a plain bit set owned here; the call writes at most its size.
+        unsafe {
+            let mut set: libc::cpu_set_t = std::mem::zeroed();
+            if libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) != 0 {
+                return Vec::new();
+            }
+            (0..libc::CPU_SETSIZE as usize)
+                .filter(|&c| libc::CPU_ISSET(c, &set))
+                .collect()
+        }
+    }
+
+    /// Restricts the calling thread to `core`.
+    #[cfg(target_os = "linux")]
+    #[allow(unsafe_code)]
+    pub fn pin_current_thread(core: usize) -> std::io::Result<()> {
+        // SAFETY: as above; pid 0 is the calling thread.
+        unsafe {
+            let mut set: libc::cpu_set_t = std::mem::zeroed();
+            libc::CPU_SET(core, &mut set);
+            if libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+        }
+        Ok(())
+    }
+
+    /// Not supported here: no cores known, so nothing is pinned.
+    #[cfg(not(target_os = "linux"))]
+    pub fn allowed_cores() -> Vec<usize> {
+        Vec::new()
+    }
+
+    /// Not supported here.
+    #[cfg(not(target_os = "linux"))]
+    pub fn pin_current_thread(_core: usize) -> std::io::Result<()> {
+        Err(std::io::Error::other("pinning is Linux-only"))
+    }
+
+    #[cfg(all(test, target_os = "linux"))]
+    mod tests {
+        use super::*;
+
+        #[test]
+        fn a_pinned_thread_runs_on_its_core_only() {
+            let cores = allowed_cores();
+            assert!(!cores.is_empty());
+            let core = *cores.last().unwrap_or(&0);
+            let seen =
+                std::thread::spawn(move || pin_current_thread(core).map(|()| allowed_cores()))
+                    .join()
+                    .map_err(|_| "the thread panicked")
+                    .and_then(|r| r.map_err(|_| "pinning failed"));
+            assert_eq!(seen, Ok(vec![core]));
         }
     }
 }

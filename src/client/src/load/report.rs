@@ -188,11 +188,13 @@ fn write_server(out: &mut impl Write, s: &ServerSide) -> io::Result<()> {
     for r in &s.replicas {
         writeln!(
             out,
-            "  {}: {} ok, mean batch {:.2}, server latency mean {:.1} µs; since start: queue p50 {} p99 {} µs, forward p50 {} p99 {} µs",
+            "  {}: {} ok, mean batch {:.2}, server latency mean {:.1} µs; since start: server latency p50 {} p99 {} µs, queue p50 {} p99 {} µs, forward p50 {} p99 {} µs",
             r.zid,
             r.requests.ok,
             r.mean_batch_size,
             r.latency_us_mean,
+            r.latency_us_since_start.p50,
+            r.latency_us_since_start.p99,
             r.queue_us_since_start.p50,
             r.queue_us_since_start.p99,
             r.inference_us_since_start.p50,

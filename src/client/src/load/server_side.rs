@@ -38,6 +38,8 @@ pub struct ReplicaRun {
     pub queue_us_since_start: LatencySummary,
     /// Forward-pass quantiles since the replica started.
     pub inference_us_since_start: LatencySummary,
+    /// Server-side latency (arrival to reply) quantiles since the replica started.
+    pub latency_us_since_start: LatencySummary,
 }
 
 /// The servers' side of the run.
@@ -149,6 +151,7 @@ impl ReplicaRun {
             latency_us_mean: mean_between(&b.latency_us, &after.latency_us),
             queue_us_since_start: after.queue_us,
             inference_us_since_start: after.inference_us,
+            latency_us_since_start: after.latency_us,
         }
     }
 }
