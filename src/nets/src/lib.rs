@@ -14,6 +14,8 @@
 //! - [`model_file`]: model files (`.safetensors` + JSON manifest), atomic writes, typed load errors.
 //! - [`loader`]: any model file → a predictor, with the warm-up check.
 //! - [`optim`]: Adam with a checkpointable state and global-norm clipping.
+//! - [`init`]: seeded re-initialisation of a model's variables in name order (the shared part of the
+//!   SGAN and DA-RNN init schemes).
 //!
 //! Models take tensors in and give tensors out (f32, time-major `(T, agents, 2)`); data windows and random
 //! numbers live in `neurosym-core`.
@@ -21,6 +23,7 @@
 pub mod darnn;
 pub mod error;
 pub mod fast;
+pub mod init;
 pub mod loader;
 pub mod model_file;
 pub mod optim;

@@ -17,7 +17,6 @@
 use std::collections::{BTreeMap, HashMap};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 use anyhow::{Context, Result, bail, ensure};
 use candle_core::{DType, Device, Tensor, Var};
@@ -27,10 +26,10 @@ use neurosym_core::metrics::{MetricSummary, Protocol};
 use neurosym_core::qtc::{Calculus, CndRule, Q12Rule, QtcConfig};
 use neurosym_core::rng::Rng;
 use neurosym_core::window::{SceneWindow, WindowConfig, WindowSet};
+use neurosym_nets::init::redraw_in_name_order;
 use neurosym_nets::loader::predictor_from_bytes;
 use neurosym_nets::model_file::{
-    AlphaMode, FORMAT_VERSION, Manifest, QtcSettings, TrainingInfo, unix_now, write_atomically,
-    write_model_file,
+    AlphaMode, FORMAT_VERSION, Manifest, QtcSettings, TrainingInfo, unix_now, write_model_file,
 };
 use neurosym_nets::optim::{Adam, AdamConfig};
 use neurosym_nets::predictor::Architecture;
@@ -42,6 +41,9 @@ use neurosym_nets::sgan_predictor::PairWeighting;
 use serde::{Deserialize, Serialize};
 
 use crate::batch::{Batch, Loader, Sample, collate, make_samples, mean_neighbour_weight};
+use crate::checkpoint::{
+    self, RunFiles, WallClock, due, model_name, progress_bar, tensors_with_prefix,
+};
 use crate::evaluate::evaluate_windows;
 
 /// Arguments of `neurosym-train train`.
@@ -320,20 +322,12 @@ fn reinit(varmap: &VarMap, rng: &mut Rng) -> Result<()> {
         .data()
         .lock()
         .map_err(|_| anyhow::anyhow!("varmap lock poisoned"))?;
-    let shapes: HashMap<String, Vec<usize>> = data
-        .iter()
-        .map(|(k, v)| (k.clone(), v.dims().to_vec()))
-        .collect();
-    let mut names: Vec<&String> = data.keys().collect();
-    names.sort();
-    for name in names {
-        let var = &data[name];
-        let dims = var.dims().to_vec();
+    redraw_in_name_order(&data, rng, |name, dims, shapes, rng| {
         let n: usize = dims.iter().product();
         let lstm = ["weight_ih_l0", "weight_hh_l0", "bias_ih_l0", "bias_hh_l0"]
             .iter()
             .any(|s| name.ends_with(s));
-        let values: Vec<f32> = if lstm {
+        Ok(if lstm {
             let bound = 1.0 / ((dims[0] / 4) as f64).sqrt();
             (0..n).map(|_| rng.uniform(-bound, bound) as f32).collect()
         } else if name.ends_with(".weight") {
@@ -348,20 +342,13 @@ fn reinit(varmap: &VarMap, rng: &mut Rng) -> Result<()> {
             (0..n).map(|_| rng.uniform(-bound, bound) as f32).collect()
         } else {
             bail!("no init rule for variable {name}");
-        };
-        var.set(&Tensor::from_vec(values, dims.as_slice(), &Device::Cpu)?)?;
-    }
-    Ok(())
+        })
+    })
 }
 
+/// Every variable of `varmap`, in name order.
 fn named_vars(varmap: &VarMap) -> Result<Vec<(String, Var)>> {
-    let data = varmap
-        .data()
-        .lock()
-        .map_err(|_| anyhow::anyhow!("varmap lock poisoned"))?;
-    let mut v: Vec<(String, Var)> = data.iter().map(|(k, v)| (k.clone(), v.clone())).collect();
-    v.sort_by(|a, b| a.0.cmp(&b.0));
-    Ok(v)
+    checkpoint::named_vars(varmap, "")
 }
 
 fn noise(rng: &mut Rng, k: usize, scenes: usize, dim: usize) -> Result<Tensor> {
@@ -604,60 +591,21 @@ fn g_losses_all_k(
     Ok((l2, adv))
 }
 
-fn tensors_with_prefix(vars: &[(String, Var)], prefix: &str) -> HashMap<String, Tensor> {
-    vars.iter()
-        .map(|(n, v)| (format!("{prefix}{n}"), v.as_tensor().clone()))
-        .collect()
-}
-
 fn save_checkpoint(path: &Path, m: &Models, meta: &CheckpointMeta) -> Result<()> {
     let mut all = tensors_with_prefix(&named_vars(&m.g_vars)?, "g.");
     all.extend(tensors_with_prefix(&named_vars(&m.d_vars)?, "d."));
     all.extend(m.opt_g.state_tensors("opt_g."));
     all.extend(m.opt_d.state_tensors("opt_d."));
-    let json = serde_json::to_string(meta)?;
-    let mut names: Vec<&String> = all.keys().collect();
-    names.sort();
-    let data: Vec<(&str, &Tensor)> = names.into_iter().map(|n| (n.as_str(), &all[n])).collect();
-    let bytes = safetensors::serialize(
-        data,
-        Some(HashMap::from([(CHECKPOINT_KEY.to_string(), json)])),
-    )?;
-    write_atomically(path, &bytes)?;
-    Ok(())
+    checkpoint::write_checkpoint(path, CHECKPOINT_KEY, &all, meta)
 }
 
 fn load_checkpoint(path: &Path, m: &mut Models) -> Result<CheckpointMeta> {
-    let bytes =
-        std::fs::read(path).with_context(|| format!("reading checkpoint {}", path.display()))?;
-    let (_, header) = safetensors::SafeTensors::read_metadata(&bytes)?;
-    let json = header
-        .metadata()
-        .as_ref()
-        .and_then(|m| m.get(CHECKPOINT_KEY))
-        .context("checkpoint has no neurosym.checkpoint metadata")?
-        .clone();
-    let meta: CheckpointMeta = serde_json::from_str(&json)?;
-    let tensors = candle_core::safetensors::load_buffer(&bytes, &Device::Cpu)?;
-    for (prefix, vars) in [
-        ("g.", named_vars(&m.g_vars)?),
-        ("d.", named_vars(&m.d_vars)?),
-    ] {
-        for (name, var) in vars {
-            let t = tensors
-                .get(&format!("{prefix}{name}"))
-                .with_context(|| format!("checkpoint lacks {prefix}{name}"))?;
-            var.set(t)?;
-        }
-    }
+    let (meta, tensors): (CheckpointMeta, _) = checkpoint::read_checkpoint(path, CHECKPOINT_KEY)?;
+    checkpoint::restore_vars(&tensors, "g.", named_vars(&m.g_vars)?)?;
+    checkpoint::restore_vars(&tensors, "d.", named_vars(&m.d_vars)?)?;
     m.opt_g.load_state("opt_g.", &tensors, meta.opt_g_steps)?;
     m.opt_d.load_state("opt_d.", &tensors, meta.opt_d_steps)?;
     Ok(meta)
-}
-
-fn source_revision() -> String {
-    // Set by build.rs at compile time: the code this binary was built from.
-    env!("NEUROSYM_SOURCE_REVISION").to_string()
 }
 
 /// What a finished run reports.
@@ -690,20 +638,7 @@ pub fn train(args: &TrainArgs) -> Result<TrainOutcome> {
     };
     cfg.pred_len = args.pred_len;
     let wcfg = WindowConfig::sgan(args.pred_len);
-    let run_dir = args.run_dir.clone().unwrap_or_else(|| {
-        let mut d = args.out.as_os_str().to_owned();
-        d.push(".run");
-        PathBuf::from(d)
-    });
-    std::fs::create_dir_all(&run_dir).with_context(|| format!("creating {}", run_dir.display()))?;
-    if let Some(parent) = args.out.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(parent)?;
-    }
-    let ckpt_path = run_dir.join("checkpoint.safetensors");
-    let mut log = std::fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(run_dir.join("train.log"))?;
+    let mut run = RunFiles::open(args)?;
     let args_json = serde_json::to_value(args)?;
 
     let Splits {
@@ -777,26 +712,15 @@ pub fn train(args: &TrainArgs) -> Result<TrainOutcome> {
         elapsed_s: 0.0,
         alpha_constant: settings.and_then(|s| s.alpha_constant),
     };
-    if args.resume && ckpt_path.exists() {
-        let saved = load_checkpoint(&ckpt_path, &mut m)?;
-        ensure!(
-            saved.args == args_json,
-            "checkpoint {} was made with other arguments; refusing to resume (saved: {}, now: {})",
-            ckpt_path.display(),
-            saved.args,
-            args_json
-        );
+    if run.resuming(args)? {
+        let saved = load_checkpoint(&run.checkpoint, &mut m)?;
+        run.ensure_same_args(&saved.args, &args_json)?;
         rng = Rng::from_state(saved.rng);
         meta = saved;
-        writeln!(log, "resumed at iteration {}", meta.iteration)?;
-    } else if ckpt_path.exists() {
-        bail!(
-            "{} exists: pass --resume to continue it, or remove the run directory",
-            ckpt_path.display()
-        );
+        writeln!(run.log, "resumed at iteration {}", meta.iteration)?;
     } else {
         writeln!(
-            log,
+            run.log,
             "start: {} windows train, {} val, {} test; {iterations} iterations; args {}",
             train_s.len(),
             val_s.len(),
@@ -805,20 +729,8 @@ pub fn train(args: &TrainArgs) -> Result<TrainOutcome> {
         )?;
     }
 
-    let bar = if args.quiet {
-        indicatif::ProgressBar::hidden()
-    } else {
-        indicatif::ProgressBar::new(iterations)
-    };
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:30}] {pos}/{len} {per_sec} ETA {eta} {msg}",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    bar.set_position(meta.iteration);
-    let started = Instant::now();
-    let base_elapsed = meta.elapsed_s;
+    let bar = progress_bar(args, iterations, meta.iteration);
+    let clock = WallClock::start(meta.elapsed_s);
     let mut last = StepLosses {
         d: 0.0,
         g_l2: 0.0,
@@ -840,7 +752,7 @@ pub fn train(args: &TrainArgs) -> Result<TrainOutcome> {
             "loss diverged at iteration {}",
             meta.iteration
         );
-        if meta.iteration.is_multiple_of(args.val_every) || meta.iteration == iterations {
+        if due(meta.iteration, args.val_every, iterations) {
             // Own RNG stream per validation, so validation never shifts the training stream.
             let mut vrng = Rng::with_stream(args.seed, 1_000_000 + meta.iteration);
             let vs: Vec<&Sample> = val_s.iter().collect();
@@ -854,45 +766,23 @@ pub fn train(args: &TrainArgs) -> Result<TrainOutcome> {
                 g_adv: last.g_adv,
             };
             bar.set_message(format!("val ADE {ade:.3} FDE {fde:.3}"));
-            writeln!(log, "{}", serde_json::to_string(&rec)?)?;
+            writeln!(run.log, "{}", serde_json::to_string(&rec)?)?;
             meta.history.push(rec);
         }
-        if meta.iteration.is_multiple_of(args.checkpoint_every) || meta.iteration == iterations {
+        if due(meta.iteration, args.checkpoint_every, iterations) {
             meta.rng = rng.state();
             meta.opt_g_steps = m.opt_g.steps();
             meta.opt_d_steps = m.opt_d.steps();
-            meta.elapsed_s = base_elapsed + started.elapsed().as_secs_f64();
-            save_checkpoint(&ckpt_path, &m, &meta)?;
-            if args.stop_after == Some(meta.iteration) {
-                bar.abandon();
-                writeln!(
-                    log,
-                    "stopped after iteration {} (--stop-after)",
-                    meta.iteration
-                )?;
-                bail!(
-                    "stopped after iteration {} as requested (--stop-after); resume with --resume",
-                    meta.iteration
-                );
-            }
+            meta.elapsed_s = clock.seconds();
+            save_checkpoint(&run.checkpoint, &m, &meta)?;
+            run.stop_if_asked(args, meta.iteration, &bar)?;
         }
     }
-    bar.finish();
-    let seconds = base_elapsed + started.elapsed().as_secs_f64();
-    writeln!(
-        log,
-        "trained {iterations} iterations in {seconds:.1} s ({:.3} s/iteration)",
-        seconds / iterations as f64
-    )?;
+    let seconds = run.finish(&bar, &clock, iterations, 3)?;
 
     // The model file: generator tensors under their PyTorch names, and the manifest.
     let created_at = unix_now();
-    let name = args
-        .out
-        .file_stem()
-        .and_then(|s| s.to_str())
-        .unwrap_or("model")
-        .to_string();
+    let name = model_name(&args.out);
     let mut recipe = BTreeMap::new();
     for (k, v) in [
         ("g_lr", serde_json::json!(args.g_lr)),
@@ -938,17 +828,11 @@ pub fn train(args: &TrainArgs) -> Result<TrainOutcome> {
         }),
         metrics: BTreeMap::new(),
         created_at,
-        source_revision: source_revision(),
+        source_revision: crate::checkpoint::source_revision(),
     };
     let g_tensors: HashMap<String, Tensor> = tensors_with_prefix(&named_vars(&m.g_vars)?, "");
     // Final metrics through the same loader and predictor the server and `eval` use.
-    let tmp_bytes = {
-        let probe = run_dir.join("final-probe.safetensors");
-        write_model_file(&probe, &manifest, &g_tensors)?;
-        let bytes = std::fs::read(&probe)?;
-        std::fs::remove_file(&probe)?;
-        bytes
-    };
+    let tmp_bytes = run.probe_model_file(&manifest, &g_tensors)?;
     let predictor = predictor_from_bytes(&name, &tmp_bytes)?;
     let mut metrics = BTreeMap::new();
     let wanted: Vec<&str> = args.final_eval.split(',').map(str::trim).collect();
@@ -970,13 +854,13 @@ pub fn train(args: &TrainArgs) -> Result<TrainOutcome> {
                 args.seed,
                 stream,
             )?;
-            writeln!(log, "final {split}: {}", serde_json::to_string(&s)?)?;
+            writeln!(run.log, "final {split}: {}", serde_json::to_string(&s)?)?;
             metrics.insert(split.to_string(), s);
         }
     }
     manifest.metrics = metrics.clone();
     write_model_file(&args.out, &manifest, &g_tensors)?;
-    writeln!(log, "wrote {}", args.out.display())?;
+    writeln!(run.log, "wrote {}", args.out.display())?;
     Ok(TrainOutcome {
         out: args.out.clone(),
         iterations,

@@ -1,80 +1,44 @@
 //! A DA-RNN training run stopped after a checkpoint and resumed with `--resume` ends with the same
 //! model tensors as an uninterrupted run; the model file loads and `eval --dataset jrdb-cafe` reads it.
 
-use std::collections::HashMap;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+mod common;
 
-type TestResult = Result<(), Box<dyn std::error::Error>>;
+use std::path::Path;
+use std::process::Command;
 
-fn data_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/datasets")
-}
+use common::{TestResult, eval_json, run_ok, tensors};
 
 fn train_cmd(out: &Path) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_neurosym-train"));
-    c.args([
-        "train",
-        "--arch",
-        "neurosym-darnn",
-        "--dataset",
-        "jrdb-cafe",
-        "--pred-len",
-        "8",
-    ])
-    .args([
-        "--iterations",
-        "10",
-        "--darnn-hidden",
-        "12",
-        "--max-windows",
-        "30",
-    ])
-    .args([
-        "--val-every",
-        "4",
-        "--checkpoint-every",
-        "3",
-        "--quiet",
-        "--seed",
-        "5",
-    ])
-    .args([
-        "--qtc-threshold",
-        "0.02",
-        "--darnn-decay-every",
-        "4",
-        "--darnn-lr-decay",
-        "0.5",
-    ])
-    .arg("--out")
-    .arg(out)
-    .arg("--data-root")
-    .arg(data_root())
-    .env("RAYON_NUM_THREADS", "1")
-    .stdout(Stdio::null())
-    .stderr(Stdio::piped());
-    c
-}
-
-fn tensors(path: &Path) -> Result<HashMap<String, Vec<u8>>, Box<dyn std::error::Error>> {
-    let bytes = std::fs::read(path)?;
-    let st = safetensors::SafeTensors::deserialize(&bytes)?;
-    Ok(st
-        .tensors()
-        .into_iter()
-        .map(|(n, v)| (n, v.data().to_vec()))
-        .collect())
-}
-
-fn run_ok(mut c: Command) -> TestResult {
-    let out = c.output()?;
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    Ok(())
+    common::train_cmd(
+        &[
+            "--arch",
+            "neurosym-darnn",
+            "--dataset",
+            "jrdb-cafe",
+            "--pred-len",
+            "8",
+            "--iterations",
+            "10",
+            "--darnn-hidden",
+            "12",
+            "--max-windows",
+            "30",
+            "--val-every",
+            "4",
+            "--checkpoint-every",
+            "3",
+            "--quiet",
+            "--seed",
+            "5",
+            "--qtc-threshold",
+            "0.02",
+            "--darnn-decay-every",
+            "4",
+            "--darnn-lr-decay",
+            "0.5",
+        ],
+        out,
+    )
 }
 
 #[test]
@@ -108,28 +72,7 @@ fn stopped_and_resumed_equals_uninterrupted() -> TestResult {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("other arguments"));
     // eval reads the model file.
-    let out = Command::new(env!("CARGO_BIN_EXE_neurosym-train"))
-        .args([
-            "eval",
-            "--dataset",
-            "jrdb-cafe",
-            "--pred-len",
-            "8",
-            "--format",
-            "json",
-            "--model",
-        ])
-        .arg(&full)
-        .arg("--data-root")
-        .arg(data_root())
-        .env("RAYON_NUM_THREADS", "1")
-        .output()?;
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let report: serde_json::Value = serde_json::from_slice(&out.stdout)?;
+    let report = eval_json(&["--dataset", "jrdb-cafe", "--pred-len", "8"], &full)?;
     assert_eq!(report["architecture"], "neurosym-darnn");
     assert!(
         report["test"]["rmse"]

@@ -1,70 +1,46 @@
 //! A training run stopped or killed at any moment and resumed with `--resume` ends with the same
 //! model as an uninterrupted run (same tensors, bit for bit).
 
-use std::collections::HashMap;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+mod common;
+
+use std::path::Path;
+use std::process::Command;
 use std::time::{Duration, Instant};
 
-type TestResult = Result<(), Box<dyn std::error::Error>>;
-
-fn data_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/datasets")
-}
+use common::{TestResult, eval_json, run_ok, tensors};
 
 /// The tiny run every case shares: 12 iterations of NeuroSyM-SGAN on 24 zara1 windows.
 fn train_cmd(out: &Path) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_neurosym-train"));
-    c.args([
-        "train",
-        "--arch",
-        "neurosym-sgan",
-        "--dataset",
-        "zara1",
-        "--pred-len",
-        "8",
-    ])
-    .args([
-        "--iterations",
-        "12",
-        "--batch-size",
-        "4",
-        "--best-k",
-        "3",
-        "--max-windows",
-        "24",
-    ])
-    .args([
-        "--val-every",
-        "4",
-        "--checkpoint-every",
-        "2",
-        "--final-eval",
-        "none",
-        "--quiet",
-        "--seed",
-        "7",
-    ])
-    .arg("--qtc-threshold")
-    .arg("0.01")
-    .arg("--out")
-    .arg(out)
-    .arg("--data-root")
-    .arg(data_root())
-    .env("RAYON_NUM_THREADS", "1")
-    .stdout(Stdio::null())
-    .stderr(Stdio::piped());
-    c
-}
-
-fn tensors(path: &Path) -> Result<HashMap<String, Vec<u8>>, Box<dyn std::error::Error>> {
-    let bytes = std::fs::read(path)?;
-    let st = safetensors::SafeTensors::deserialize(&bytes)?;
-    Ok(st
-        .tensors()
-        .into_iter()
-        .map(|(n, v)| (n, v.data().to_vec()))
-        .collect())
+    common::train_cmd(
+        &[
+            "--arch",
+            "neurosym-sgan",
+            "--dataset",
+            "zara1",
+            "--pred-len",
+            "8",
+            "--iterations",
+            "12",
+            "--batch-size",
+            "4",
+            "--best-k",
+            "3",
+            "--max-windows",
+            "24",
+            "--val-every",
+            "4",
+            "--checkpoint-every",
+            "2",
+            "--final-eval",
+            "none",
+            "--quiet",
+            "--seed",
+            "7",
+            "--qtc-threshold",
+            "0.01",
+        ],
+        out,
+    )
 }
 
 /// Resumes the run writing `resumed` and checks its tensors equal those of `uninterrupted`.
@@ -76,16 +52,6 @@ fn resume_and_compare(resumed: &Path, uninterrupted: &Path) -> TestResult {
         tensors(uninterrupted)?,
         tensors(resumed)?,
         "resumed model differs from the uninterrupted one"
-    );
-    Ok(())
-}
-
-fn run_ok(mut c: Command) -> TestResult {
-    let out = c.output()?;
-    assert!(
-        out.status.success(),
-        "training failed: {}",
-        String::from_utf8_lossy(&out.stderr)
     );
     Ok(())
 }
@@ -149,30 +115,10 @@ fn model_file_has_a_manifest_and_evaluates() -> TestResult {
         file.tensors
             .contains_key("pool_net_g.mlp_pre_pool.0.weight")
     );
-    let out = Command::new(env!("CARGO_BIN_EXE_neurosym-train"))
-        .args([
-            "eval",
-            "--dataset",
-            "zara1",
-            "--pred-len",
-            "8",
-            "--samples",
-            "2",
-            "--format",
-            "json",
-            "--model",
-        ])
-        .arg(&a)
-        .arg("--data-root")
-        .arg(data_root())
-        .env("RAYON_NUM_THREADS", "1")
-        .output()?;
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let report: serde_json::Value = serde_json::from_slice(&out.stdout)?;
+    let report = eval_json(
+        &["--dataset", "zara1", "--pred-len", "8", "--samples", "2"],
+        &a,
+    )?;
     let ade = report["scenes"]["zara1"]["ade"].as_f64().ok_or("no ade")?;
     assert!(ade.is_finite() && ade > 0.0);
     Ok(())

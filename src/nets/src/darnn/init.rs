@@ -11,12 +11,10 @@
 //!
 //! Variables are drawn in name order.
 
-use std::collections::HashMap;
-
-use candle_core::{Device, Tensor};
 use candle_nn::VarMap;
 use neurosym_core::rng::Rng;
 
+use crate::init::redraw_in_name_order;
 use crate::{Error, Result};
 
 /// Re-draws every variable of `varmap` with the rules above.
@@ -25,41 +23,33 @@ pub fn tf_init(varmap: &VarMap, rng: &mut Rng) -> Result<()> {
         .data()
         .lock()
         .map_err(|_| Error::Config("varmap lock poisoned".into()))?;
-    let shapes: HashMap<String, Vec<usize>> = data
-        .iter()
-        .map(|(k, v)| (k.clone(), v.dims().to_vec()))
-        .collect();
-    let mut names: Vec<&String> = data.keys().collect();
-    names.sort();
-    for name in names {
-        let var = &data[name];
-        let dims = var.dims().to_vec();
+    redraw_in_name_order(&data, rng, |name, dims, shapes, rng| {
         let n: usize = dims.iter().product();
         let uniform = |rng: &mut Rng, limit: f64| -> Vec<f32> {
             (0..n).map(|_| rng.uniform(-limit, limit) as f32).collect()
         };
-        let values: Vec<f32> = if name.ends_with("weight_ih_l0") || name.ends_with("weight_hh_l0") {
-            let prefix = &name[..name.len() - "weight_ih_l0".len()];
-            let ih = shapes
-                .get(&format!("{prefix}weight_ih_l0"))
-                .ok_or_else(|| Error::Config(format!("{name} without weight_ih_l0")))?;
-            let h = dims[0] / 4;
-            let limit = (6.0 / (ih[1] + h + 4 * h) as f64).sqrt();
-            uniform(rng, limit)
-        } else if name.ends_with("bias_ih_l0") {
-            let h = dims[0] / 4;
-            (0..n)
-                .map(|i| if (h..2 * h).contains(&i) { 1.0 } else { 0.0 })
-                .collect()
-        } else if name.ends_with("bias_hh_l0") || name.ends_with(".bias") {
-            vec![0.0; n]
-        } else if name.ends_with(".weight") && dims.len() == 2 {
-            let limit = (6.0 / (dims[0] + dims[1]) as f64).sqrt();
-            uniform(rng, limit)
-        } else {
-            return Err(Error::Config(format!("no init rule for variable {name}")));
-        };
-        var.set(&Tensor::from_vec(values, dims.as_slice(), &Device::Cpu)?)?;
-    }
-    Ok(())
+        Ok(
+            if name.ends_with("weight_ih_l0") || name.ends_with("weight_hh_l0") {
+                let prefix = &name[..name.len() - "weight_ih_l0".len()];
+                let ih = shapes
+                    .get(&format!("{prefix}weight_ih_l0"))
+                    .ok_or_else(|| Error::Config(format!("{name} without weight_ih_l0")))?;
+                let h = dims[0] / 4;
+                let limit = (6.0 / (ih[1] + h + 4 * h) as f64).sqrt();
+                uniform(rng, limit)
+            } else if name.ends_with("bias_ih_l0") {
+                let h = dims[0] / 4;
+                (0..n)
+                    .map(|i| if (h..2 * h).contains(&i) { 1.0 } else { 0.0 })
+                    .collect()
+            } else if name.ends_with("bias_hh_l0") || name.ends_with(".bias") {
+                vec![0.0; n]
+            } else if name.ends_with(".weight") && dims.len() == 2 {
+                let limit = (6.0 / (dims[0] + dims[1]) as f64).sqrt();
+                uniform(rng, limit)
+            } else {
+                return Err(Error::Config(format!("no init rule for variable {name}")));
+            },
+        )
+    })
 }

@@ -10,11 +10,10 @@
 
 use std::collections::{BTreeMap, HashMap};
 use std::io::Write;
-use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::path::Path;
 
-use anyhow::{Context, Result, bail, ensure};
-use candle_core::{DType, Device, Tensor, Var};
+use anyhow::{Context, Result, ensure};
+use candle_core::{DType, Device, Tensor};
 use candle_nn::{VarBuilder, VarMap};
 use neurosym_core::cluster::{ClusterConfig, ClusterWindow};
 use neurosym_core::dataset::data_root;
@@ -25,7 +24,7 @@ use neurosym_nets::darnn::{Darnn, DarnnBatch, DarnnConfig, DarnnPredictor};
 use neurosym_nets::loader::predictor_from_bytes;
 use neurosym_nets::model_file::{
     AlphaMode, FORMAT_VERSION, Manifest, QtcSettings, TrainingInfo, parse_model_file, unix_now,
-    write_atomically, write_model_file,
+    write_model_file,
 };
 use neurosym_nets::optim::{Adam, AdamConfig};
 use neurosym_nets::predictor::Architecture;
@@ -33,6 +32,9 @@ use serde::{Deserialize, Serialize};
 
 use super::{DarnnMetrics, JRDB_CAFE, cafe_objects, load_cafe, metrics};
 use crate::batch::Loader;
+use crate::checkpoint::{
+    self, RunFiles, WallClock, due, model_name, named_vars, progress_bar, tensors_with_prefix,
+};
 use crate::trainer::{TrainArgs, TrainOutcome, qtc_config};
 
 const CHECKPOINT_KEY: &str = "neurosym.darnn-checkpoint";
@@ -100,20 +102,6 @@ fn run_args(args: &TrainArgs) -> serde_json::Value {
     })
 }
 
-fn named_vars(varmap: &VarMap, prefix: &str) -> Result<Vec<(String, Var)>> {
-    let data = varmap
-        .data()
-        .lock()
-        .map_err(|_| anyhow::anyhow!("varmap lock poisoned"))?;
-    let mut v: Vec<(String, Var)> = data
-        .iter()
-        .filter(|(k, _)| k.starts_with(prefix))
-        .map(|(k, v)| (k.clone(), v.clone()))
-        .collect();
-    v.sort_by(|a, b| a.0.cmp(&b.0));
-    Ok(v)
-}
-
 /// Predictions of `net` for `windows`, (windows, H, 2) row-major.
 pub fn predict(net: &Darnn, windows: &[&ClusterWindow], h: usize) -> Result<Vec<f32>> {
     let mut out = Vec::with_capacity(windows.len() * h * 2);
@@ -145,22 +133,10 @@ fn save_checkpoint(
     opts: [&Adam; 2],
     meta: &CheckpointMeta,
 ) -> Result<()> {
-    let mut all: HashMap<String, Tensor> = named_vars(vm, "")?
-        .into_iter()
-        .map(|(n, v)| (format!("var.{n}"), v.as_tensor().clone()))
-        .collect();
+    let mut all = tensors_with_prefix(&named_vars(vm, "")?, "var.");
     all.extend(opts[0].state_tensors("opt_enc."));
     all.extend(opts[1].state_tensors("opt_dec."));
-    let mut names: Vec<&String> = all.keys().collect();
-    names.sort();
-    let data: Vec<(&str, &Tensor)> = names.into_iter().map(|n| (n.as_str(), &all[n])).collect();
-    let json = serde_json::to_string(meta)?;
-    let bytes = safetensors::serialize(
-        data,
-        Some(HashMap::from([(CHECKPOINT_KEY.to_string(), json)])),
-    )?;
-    write_atomically(path, &bytes)?;
-    Ok(())
+    checkpoint::write_checkpoint(path, CHECKPOINT_KEY, &all, meta)
 }
 
 fn load_checkpoint(
@@ -169,43 +145,11 @@ fn load_checkpoint(
     opt_enc: &mut Adam,
     opt_dec: &mut Adam,
 ) -> Result<CheckpointMeta> {
-    let bytes =
-        std::fs::read(path).with_context(|| format!("reading checkpoint {}", path.display()))?;
-    let (_, header) = safetensors::SafeTensors::read_metadata(&bytes)?;
-    let json = header
-        .metadata()
-        .as_ref()
-        .and_then(|m| m.get(CHECKPOINT_KEY))
-        .context("checkpoint has no neurosym.darnn-checkpoint metadata")?
-        .clone();
-    let meta: CheckpointMeta = serde_json::from_str(&json)?;
-    let tensors = candle_core::safetensors::load_buffer(&bytes, &Device::Cpu)?;
-    for (name, var) in named_vars(vm, "")? {
-        let t = tensors
-            .get(&format!("var.{name}"))
-            .with_context(|| format!("checkpoint lacks var.{name}"))?;
-        var.set(t)?;
-    }
+    let (meta, tensors): (CheckpointMeta, _) = checkpoint::read_checkpoint(path, CHECKPOINT_KEY)?;
+    checkpoint::restore_vars(&tensors, "var.", named_vars(vm, "")?)?;
     opt_enc.load_state("opt_enc.", &tensors, meta.opt_enc_steps)?;
     opt_dec.load_state("opt_dec.", &tensors, meta.opt_dec_steps)?;
     Ok(meta)
-}
-
-fn source_revision() -> String {
-    std::process::Command::new("git")
-        .args([
-            "-C",
-            env!("CARGO_MANIFEST_DIR"),
-            "describe",
-            "--always",
-            "--dirty",
-        ])
-        .output()
-        .ok()
-        .filter(|o| o.status.success())
-        .and_then(|o| String::from_utf8(o.stdout).ok())
-        .map(|s| s.trim().to_string())
-        .unwrap_or_else(|| "unknown".into())
 }
 
 fn summary(m: &DarnnMetrics) -> MetricSummary {
@@ -266,20 +210,7 @@ pub fn train(args: &TrainArgs) -> Result<TrainOutcome> {
         "empty training or validation split"
     );
 
-    let run_dir = args.run_dir.clone().unwrap_or_else(|| {
-        let mut d = args.out.as_os_str().to_owned();
-        d.push(".run");
-        PathBuf::from(d)
-    });
-    std::fs::create_dir_all(&run_dir).with_context(|| format!("creating {}", run_dir.display()))?;
-    if let Some(parent) = args.out.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(parent)?;
-    }
-    let ckpt_path = run_dir.join("checkpoint.safetensors");
-    let mut log = std::fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(run_dir.join("train.log"))?;
+    let mut run = RunFiles::open(args)?;
     let args_json = run_args(args);
 
     let batch_size = args.darnn_batch_size;
@@ -311,26 +242,15 @@ pub fn train(args: &TrainArgs) -> Result<TrainOutcome> {
         history: Vec::new(),
         elapsed_s: 0.0,
     };
-    if args.resume && ckpt_path.exists() {
-        let saved = load_checkpoint(&ckpt_path, &vm, &mut opt_enc, &mut opt_dec)?;
-        ensure!(
-            saved.args == args_json,
-            "checkpoint {} was made with other arguments; refusing to resume (saved: {}, now: {})",
-            ckpt_path.display(),
-            saved.args,
-            args_json
-        );
+    if run.resuming(args)? {
+        let saved = load_checkpoint(&run.checkpoint, &vm, &mut opt_enc, &mut opt_dec)?;
+        run.ensure_same_args(&saved.args, &args_json)?;
         rng = Rng::from_state(saved.rng);
         meta = saved;
-        writeln!(log, "resumed at iteration {}", meta.iteration)?;
-    } else if ckpt_path.exists() {
-        bail!(
-            "{} exists: pass --resume to continue it, or remove the run directory",
-            ckpt_path.display()
-        );
+        writeln!(run.log, "resumed at iteration {}", meta.iteration)?;
     } else {
         writeln!(
-            log,
+            run.log,
             "start: {} centres; {} windows train, {} val, {} test; {iterations} iterations ({per_epoch} per epoch); args {}",
             data.centres,
             splits.train.len(),
@@ -340,20 +260,8 @@ pub fn train(args: &TrainArgs) -> Result<TrainOutcome> {
         )?;
     }
 
-    let bar = if args.quiet {
-        indicatif::ProgressBar::hidden()
-    } else {
-        indicatif::ProgressBar::new(iterations)
-    };
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:30}] {pos}/{len} {per_sec} ETA {eta} {msg}",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    bar.set_position(meta.iteration);
-    let started = Instant::now();
-    let base_elapsed = meta.elapsed_s;
+    let bar = progress_bar(args, iterations, meta.iteration);
+    let clock = WallClock::start(meta.elapsed_s);
     let val_refs: Vec<&ClusterWindow> = splits.val.iter().collect();
     let clip = (args.darnn_clip > 0.0).then_some(args.darnn_clip);
     while meta.iteration < iterations {
@@ -381,7 +289,7 @@ pub fn train(args: &TrainArgs) -> Result<TrainOutcome> {
         opt_dec.step(&grads, clip)?;
         meta.iteration += 1;
         bar.inc(1);
-        if meta.iteration.is_multiple_of(args.val_every) || meta.iteration == iterations {
+        if due(meta.iteration, args.val_every, iterations) {
             let val = metrics(&predict(&net, &val_refs, h)?, &val_refs, h)?;
             let rec = ValRecord {
                 iteration: meta.iteration,
@@ -391,45 +299,23 @@ pub fn train(args: &TrainArgs) -> Result<TrainOutcome> {
                 val,
             };
             bar.set_message(format!("val RMSE {:.3} ADE {:.3}", val.rmse, val.ade));
-            writeln!(log, "{}", serde_json::to_string(&rec)?)?;
+            writeln!(run.log, "{}", serde_json::to_string(&rec)?)?;
             meta.history.push(rec);
         }
-        if meta.iteration.is_multiple_of(args.checkpoint_every) || meta.iteration == iterations {
+        if due(meta.iteration, args.checkpoint_every, iterations) {
             meta.rng = rng.state();
             meta.opt_enc_steps = opt_enc.steps();
             meta.opt_dec_steps = opt_dec.steps();
-            meta.elapsed_s = base_elapsed + started.elapsed().as_secs_f64();
-            save_checkpoint(&ckpt_path, &vm, [&opt_enc, &opt_dec], &meta)?;
-            if args.stop_after == Some(meta.iteration) {
-                bar.abandon();
-                writeln!(
-                    log,
-                    "stopped after iteration {} (--stop-after)",
-                    meta.iteration
-                )?;
-                bail!(
-                    "stopped after iteration {} as requested (--stop-after); resume with --resume",
-                    meta.iteration
-                );
-            }
+            meta.elapsed_s = clock.seconds();
+            save_checkpoint(&run.checkpoint, &vm, [&opt_enc, &opt_dec], &meta)?;
+            run.stop_if_asked(args, meta.iteration, &bar)?;
         }
     }
-    bar.finish();
-    let seconds = base_elapsed + started.elapsed().as_secs_f64();
-    writeln!(
-        log,
-        "trained {iterations} iterations in {seconds:.1} s ({:.4} s/iteration)",
-        seconds / iterations as f64
-    )?;
+    let seconds = run.finish(&bar, &clock, iterations, 4)?;
 
     // The model file.
     let created_at = unix_now();
-    let name = args
-        .out
-        .file_stem()
-        .and_then(|s| s.to_str())
-        .unwrap_or("model")
-        .to_string();
+    let name = model_name(&args.out);
     let settings = (arch == Architecture::NeurosymDarnn).then_some(QtcSettings {
         config: qtc,
         alpha_mode: AlphaMode::Cnd,
@@ -488,21 +374,12 @@ pub fn train(args: &TrainArgs) -> Result<TrainOutcome> {
         }),
         metrics: BTreeMap::new(),
         created_at,
-        source_revision: source_revision(),
+        source_revision: crate::checkpoint::source_revision(),
     };
-    let tensors: HashMap<String, Tensor> = named_vars(&vm, "")?
-        .into_iter()
-        .map(|(n, v)| (n, v.as_tensor().clone()))
-        .collect();
+    let tensors: HashMap<String, Tensor> = tensors_with_prefix(&named_vars(&vm, "")?, "");
     // Final metrics through the model file: written, loaded back (with the warm-up check), and
     // evaluated by the loaded predictor's network.
-    let bytes = {
-        let probe = run_dir.join("final-probe.safetensors");
-        write_model_file(&probe, &manifest, &tensors)?;
-        let bytes = std::fs::read(&probe)?;
-        std::fs::remove_file(&probe)?;
-        bytes
-    };
+    let bytes = run.probe_model_file(&manifest, &tensors)?;
     predictor_from_bytes(&name, &bytes)?;
     let file = parse_model_file(&bytes)?;
     let loaded = DarnnPredictor::from_manifest(&name, &file.manifest, file.tensors)?;
@@ -512,7 +389,7 @@ pub fn train(args: &TrainArgs) -> Result<TrainOutcome> {
         if wanted.contains(&split) && !windows.is_empty() {
             let refs: Vec<&ClusterWindow> = windows.iter().collect();
             let m = metrics(&loaded.predict_windows(&refs, h)?, &refs, h)?;
-            writeln!(log, "final {split}: {}", serde_json::to_string(&m)?)?;
+            writeln!(run.log, "final {split}: {}", serde_json::to_string(&m)?)?;
             if let Some(tr) = manifest.training.as_mut() {
                 tr.recipe
                     .insert(format!("final_{split}"), serde_json::to_value(m)?);
@@ -522,7 +399,7 @@ pub fn train(args: &TrainArgs) -> Result<TrainOutcome> {
     }
     manifest.metrics = out_metrics.clone();
     write_model_file(&args.out, &manifest, &tensors)?;
-    writeln!(log, "wrote {}", args.out.display())?;
+    writeln!(run.log, "wrote {}", args.out.display())?;
     Ok(TrainOutcome {
         out: args.out.clone(),
         iterations,
