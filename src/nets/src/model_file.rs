@@ -142,15 +142,22 @@ pub fn write_model_file(
     let json =
         serde_json::to_string(manifest).map_err(|e| ModelFileError::BadManifest(e.to_string()))?;
     let metadata = HashMap::from([(MANIFEST_KEY.to_string(), json)]);
+    write_atomically(path, &serialize_sorted(tensors, metadata)?)
+}
+
+/// The safetensors bytes of `tensors` in name order (so equal contents give equal files), with
+/// `metadata` in the header.
+pub fn serialize_sorted(
+    tensors: &HashMap<String, Tensor>,
+    metadata: HashMap<String, String>,
+) -> Result<Vec<u8>, ModelFileError> {
     let mut names: Vec<&String> = tensors.keys().collect();
     names.sort();
     let data: Vec<(&str, &Tensor)> = names
         .into_iter()
         .map(|n| (n.as_str(), &tensors[n]))
         .collect();
-    let bytes = safetensors::serialize(data, Some(metadata))
-        .map_err(|e| ModelFileError::Corrupt(e.to_string()))?;
-    write_atomically(path, &bytes)
+    safetensors::serialize(data, Some(metadata)).map_err(|e| ModelFileError::Corrupt(e.to_string()))
 }
 
 /// Writes `bytes` to `<path>.tmp`, syncs, and renames it to `path`.

@@ -15,7 +15,7 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail, ensure};
 use candle_core::{Device, Tensor, Var};
 use candle_nn::VarMap;
-use neurosym_nets::model_file::{Manifest, write_atomically, write_model_file};
+use neurosym_nets::model_file::{Manifest, serialize_sorted, write_atomically, write_model_file};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
@@ -220,13 +220,7 @@ pub(crate) fn write_checkpoint<M: Serialize>(
     meta: &M,
 ) -> Result<()> {
     let json = serde_json::to_string(meta)?;
-    let mut names: Vec<&String> = tensors.keys().collect();
-    names.sort();
-    let data: Vec<(&str, &Tensor)> = names
-        .into_iter()
-        .map(|n| (n.as_str(), &tensors[n]))
-        .collect();
-    let bytes = safetensors::serialize(data, Some(HashMap::from([(key.to_string(), json)])))?;
+    let bytes = serialize_sorted(tensors, HashMap::from([(key.to_string(), json)]))?;
     write_atomically(path, &bytes)?;
     Ok(())
 }
