@@ -69,19 +69,24 @@ for pred in [12, 8]:
                       "%.2f / %.2f" % tuple(st.mean(PAPER[pred][s][i] for s in SCENES) for i in (0, 1))]
         print("| **AVG** | " + " | ".join(cells) + " |")
 
-# Paired differences NeuroSyM-SGAN − SGAN (same scene, pred and training seed).
-print("\n**Paired differences** (same scene, pred and training seed; negative = NeuroSyM-SGAN better)\n")
-print("| pred | variant − SGAN | pairs | mean ΔADE | std ΔADE | mean ΔFDE | std ΔFDE |")
-print("|---|---|---|---|---|---|---|")
+# Paired differences (same scene, pred and training seed): each variant against SGAN, and
+# NeuroSyM-SGAN against constant alpha (the QTC weighting alone: same network, same pooling input).
+print("\n**Paired differences** (same scene, pred and training seed; negative = the first model better)\n")
+print("| pred | pair | pairs | mean ΔADE | std ΔADE | mean ΔFDE | std ΔFDE | first lower (ADE) |")
+print("|---|---|---|---|---|---|---|---|")
+NAMES = dict(ARCHS)
+PAIRS = [("neurosym-sgan", "sgan"), ("neurosym-sgan-const", "sgan"), ("neurosym-sgan", "neurosym-sgan-const")]
 for pred in [12, 8]:
-    for arch, name in ARCHS[1:]:
+    for arch, baseline in PAIRS:
         d_a, d_f = [], []
         for scene in SCENES:
-            base = {r["seed"]: r for r in by[("sgan", scene, pred)]}
+            base = {r["seed"]: r for r in by[(baseline, scene, pred)]}
             for r in by[(arch, scene, pred)]:
                 if r["seed"] in base:
                     d_a.append(r["ade"] - base[r["seed"]]["ade"])
                     d_f.append(r["fde"] - base[r["seed"]]["fde"])
         if d_a:
             sd = lambda v: f"{st.stdev(v):.3f}" if len(v) > 1 else "—"
-            print(f"| {pred} | {name} − SGAN | {len(d_a)} | {st.mean(d_a):+.3f} | {sd(d_a)} | {st.mean(d_f):+.3f} | {sd(d_f)} |")
+            lower = sum(1 for d in d_a if d < 0)
+            print(f"| {pred} | {NAMES[arch]} − {NAMES[baseline]} | {len(d_a)} | {st.mean(d_a):+.3f} | {sd(d_a)} "
+                  f"| {st.mean(d_f):+.3f} | {sd(d_f)} | {lower} of {len(d_a)} |")
