@@ -20,6 +20,7 @@
 //! Models take tensors in and give tensors out (f32, time-major `(T, agents, 2)`); data windows and random
 //! numbers live in `neurosym-core`.
 
+mod activation;
 pub mod darnn;
 pub mod error;
 pub mod fast;
