@@ -141,20 +141,20 @@ impl Client {
         check_model(model)?;
         // Encoded once: a retry sends the very same bytes.
         let payload = ZBytes::from(self.inner.opts.codec.encode(snapshot)?);
-        let timeout = self.inner.opts.timeout;
         let mut retries_left = self.inner.opts.retries;
         // Attempts that reached no replica cost no retry (unless retries are off), so the whole
-        // predict is bounded by time instead: every attempt the budget allows, plus one
-        // timeout of waiting.
+        // predict is bounded by time instead (`ClientOptions::predict_bound`): no attempt runs
+        // past the deadline.
         let now = tokio::time::Instant::now();
-        let budget = timeout.saturating_mul(retries_left.saturating_add(2));
         let deadline = now
-            .checked_add(budget)
+            .checked_add(self.inner.opts.predict_bound())
             .unwrap_or_else(|| now + Duration::from_secs(365 * 24 * 3600));
         let mut tried: Vec<String> = Vec::new();
         let mut target = self.pick(&tried);
         loop {
-            let err = match self.attempt(&target, model, &payload).await {
+            let left = deadline.saturating_duration_since(tokio::time::Instant::now());
+            let timeout = self.inner.opts.timeout.min(left);
+            let err = match self.attempt(&target, model, &payload, timeout).await {
                 Ok(forecast) => return Ok(forecast),
                 Err(err) => err,
             };
@@ -223,7 +223,8 @@ impl Client {
     ) -> Result<Forecast> {
         check_model(model)?;
         let payload = ZBytes::from(self.inner.opts.codec.encode(snapshot)?);
-        self.attempt(target, model, &payload).await
+        self.attempt(target, model, &payload, self.inner.opts.timeout)
+            .await
     }
 
     /// The models served (`neurosym/v1/models`): the first replica's answer (replicas are
@@ -296,7 +297,14 @@ impl Client {
         }
     }
 
-    async fn attempt(&self, target: &Target, model: &str, payload: &ZBytes) -> Result<Forecast> {
+    /// One predict query at `target`, waiting up to `timeout` for its reply.
+    async fn attempt(
+        &self,
+        target: &Target,
+        model: &str,
+        payload: &ZBytes,
+        timeout: Duration,
+    ) -> Result<Forecast> {
         let key = target.key(model);
         let codec = self.inner.opts.codec;
         let replies = self
@@ -304,15 +312,18 @@ impl Client {
                 &key,
                 Some((payload.clone(), codec)),
                 QueryTarget::BestMatching,
+                timeout,
             )
             .await?;
-        let reply = self.first_reply(&key, &replies).await?;
+        let reply = self.first_reply(&key, &replies, timeout).await?;
         self.decode_reply::<Forecast>(&key, reply, codec)
     }
 
     /// A JSON control query; with `first`, returns after the first good reply.
     async fn control<T: Message>(&self, key: &str, first: bool) -> Result<Vec<T>> {
-        let replies = self.query(key, None, QueryTarget::All).await?;
+        let replies = self
+            .query(key, None, QueryTarget::All, self.inner.opts.timeout)
+            .await?;
         let mut answers = Vec::new();
         let mut failure = None;
         let deadline = tokio::time::Instant::now() + self.inner.opts.timeout + TIMEOUT_GRACE;
@@ -348,6 +359,7 @@ impl Client {
         key: &str,
         payload: Option<(ZBytes, Codec)>,
         target: QueryTarget,
+        timeout: Duration,
     ) -> Result<FifoChannelHandler<Reply>> {
         let mut get = self
             .inner
@@ -355,7 +367,7 @@ impl Client {
             .get(key)
             .consolidation(ConsolidationMode::None)
             .target(target)
-            .timeout(self.inner.opts.timeout);
+            .timeout(timeout);
         if let Some((payload, codec)) = payload {
             get = get
                 .payload(payload)
@@ -365,9 +377,14 @@ impl Client {
             .map_err(|e| ClientError::zenoh(format!("sending a query on {key}"), e))
     }
 
-    /// The first reply of a query that expects exactly one.
-    async fn first_reply(&self, key: &str, replies: &FifoChannelHandler<Reply>) -> Result<Reply> {
-        let timeout = self.inner.opts.timeout;
+    /// The first reply of a query that expects exactly one, waiting up to `timeout` (plus a
+    /// grace for zenoh's own timeout reply).
+    async fn first_reply(
+        &self,
+        key: &str,
+        replies: &FifoChannelHandler<Reply>,
+        timeout: Duration,
+    ) -> Result<Reply> {
         match tokio::time::timeout(timeout + TIMEOUT_GRACE, replies.recv_async()).await {
             Ok(Ok(reply)) => Ok(reply),
             Ok(Err(_)) => Err(ClientError::NoReply {

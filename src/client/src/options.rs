@@ -19,8 +19,8 @@ pub struct ClientOptions {
     /// is the compact and fast choice for Rust; JSON is there for debugging and parity with
     /// other languages. Control replies (models, health, stats) are JSON regardless.
     pub codec: Codec,
-    /// How long one attempt waits for its reply. A retry gets a fresh timeout; a predict
-    /// takes at most `(retries + 2) ×` this (with `retries` = 0, one timeout).
+    /// How long one attempt waits for its reply. A retry gets a fresh timeout, within the
+    /// predict's bound ([`ClientOptions::predict_bound`]).
     pub timeout: Duration,
     /// How many times a failed predict is sent again, each time to a replica not tried yet
     /// (the same one after a timeout when no other is known), when the failure is worth it
@@ -35,6 +35,20 @@ pub struct ClientOptions {
     pub discovery: bool,
 }
 
+impl ClientOptions {
+    /// The longest a [`Client::predict`](crate::Client::predict) takes before it returns:
+    /// `(retries + 2) × timeout` (every attempt the retry budget allows, plus up to one timeout
+    /// of waiting for a replica to come back), or one `timeout` with retries off; no attempt
+    /// runs past it (plus a 200 ms grace for zenoh's own timeout reply).
+    pub fn predict_bound(&self) -> Duration {
+        if self.retries == 0 {
+            self.timeout
+        } else {
+            self.timeout.saturating_mul(self.retries.saturating_add(2))
+        }
+    }
+}
+
 impl Default for ClientOptions {
     fn default() -> Self {
         Self {
@@ -44,5 +58,27 @@ impl Default for ClientOptions {
             max_reply_bytes: DEFAULT_MAX_REPLY_BYTES,
             discovery: true,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_predict_bound_counts_every_attempt_and_one_wait() {
+        let opts = |retries| ClientOptions {
+            timeout: Duration::from_millis(500),
+            retries,
+            ..ClientOptions::default()
+        };
+        assert_eq!(opts(0).predict_bound(), Duration::from_millis(500));
+        assert_eq!(opts(1).predict_bound(), Duration::from_millis(1500));
+        assert_eq!(opts(3).predict_bound(), Duration::from_millis(2500));
+        // No overflow at the extreme.
+        assert_eq!(
+            opts(u32::MAX).predict_bound(),
+            Duration::from_millis(500) * u32::MAX
+        );
     }
 }

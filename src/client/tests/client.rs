@@ -459,3 +459,35 @@ async fn a_query_that_reached_no_replica_costs_no_retry() -> TestResult {
     }
     server.stop().await
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_predict_ends_within_its_bound() -> TestResult {
+    // A lone replica that never answers: the first attempt times out, the retry goes to the
+    // same replica (no other is known) and times out too; the predict returns `Timeout`
+    // within `predict_bound` (plus zenoh's timeout-reply grace), after exactly two attempts.
+    let fake = fake_replica("silentreplica", Fake::Stalled).await?;
+    let opts = ClientOptions {
+        timeout: Duration::from_millis(300),
+        ..ClientOptions::default()
+    };
+    let bound = opts.predict_bound();
+    assert_eq!(bound, Duration::from_millis(900));
+    let client = client_for(&[&fake.endpoint], opts, 1).await?;
+    let start = Instant::now();
+    let err = within("predict", client.predict(&crossing()?, "cv"))
+        .await?
+        .unwrap_err();
+    let elapsed = start.elapsed();
+    assert!(matches!(err, ClientError::Timeout { .. }), "{err}");
+    assert_eq!(fake.hits.load(Ordering::SeqCst), 2);
+    assert!(
+        elapsed <= bound + Duration::from_millis(400),
+        "{elapsed:?} > {bound:?}"
+    );
+    fake.held.lock().unwrap().clear();
+    fake.session
+        .close()
+        .await
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    Ok(())
+}

@@ -246,8 +246,9 @@ impl LoadArgs {
                 seed: self.seed,
                 requests: self.requests.unwrap_or(MAX_REQUESTS),
                 duration: self.duration,
-                // Long enough for every query out to end by itself (timeout per attempt).
-                drain: opts.timeout * (opts.retries + 1) + Duration::from_secs(1),
+                // Long enough for every query out to end by itself (a predict's bound, retries
+                // and waits included).
+                drain: opts.predict_bound() + Duration::from_secs(1),
             },
             warmup: self.warmup,
             scenes,
