@@ -195,6 +195,17 @@ struct FakeReplica {
     held: Arc<Mutex<Vec<Query>>>,
 }
 
+impl FakeReplica {
+    /// Drops the queries it holds (answering nothing) and closes its session.
+    async fn close(self) -> anyhow::Result<()> {
+        self.held.lock().unwrap().clear();
+        self.session
+            .close()
+            .await
+            .map_err(|e| anyhow::anyhow!("{e}"))
+    }
+}
+
 async fn fake_replica(zid: &str, mode: Fake) -> anyhow::Result<FakeReplica> {
     let endpoint = support::free_endpoint()?;
     let session = within(
@@ -267,12 +278,8 @@ async fn two_predicts(
         );
     }
     let elapsed = start.elapsed();
-    fake.held.lock().unwrap().clear();
     let hits = fake.hits.load(Ordering::SeqCst);
-    fake.session
-        .close()
-        .await
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    fake.close().await?;
     server.stop().await?;
     Ok((results, hits, elapsed))
 }
@@ -417,12 +424,7 @@ async fn a_timeout_with_no_other_replica_is_retried_on_the_same_one() -> TestRes
         .unwrap_err();
     assert_eq!(err.code(), Some(ErrorCode::BadRequest), "{err}");
     assert_eq!(fake.hits.load(Ordering::SeqCst), 2);
-    fake.held.lock().unwrap().clear();
-    fake.session
-        .close()
-        .await
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
-    Ok(())
+    fake.close().await
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -450,13 +452,8 @@ async fn a_query_that_reached_no_replica_costs_no_retry() -> TestResult {
         within("predict", client.predict(&scene, "cv")).await??;
     }
     assert!(stalled.hits.load(Ordering::SeqCst) >= 1);
-    stalled.held.lock().unwrap().clear();
-    for fake in [stalled, vanished] {
-        fake.session
-            .close()
-            .await
-            .map_err(|e| anyhow::anyhow!("{e}"))?;
-    }
+    stalled.close().await?;
+    vanished.close().await?;
     server.stop().await
 }
 
@@ -484,10 +481,5 @@ async fn a_predict_ends_within_its_bound() -> TestResult {
         elapsed <= bound + Duration::from_millis(400),
         "{elapsed:?} > {bound:?}"
     );
-    fake.held.lock().unwrap().clear();
-    fake.session
-        .close()
-        .await
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
-    Ok(())
+    fake.close().await
 }
