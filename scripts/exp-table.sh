@@ -4,13 +4,15 @@
 # (the same sampling for every model). Prints one JSON line per (model, scene); feed them to
 # scripts/summarize-exp.py. Re-running it gives the same numbers.
 # Usage: scripts/exp-table.sh [path/to/neurosym-train] > exp.jsonl
+# PREDS="12" or PREDS="8" evaluates one horizon only (e.g. the two halves on two cores, then cat them
+# in the order 12, 8 to get the same file as one run).
 set -euo pipefail
 bin="${1:-target/release/neurosym-train}"
 export RAYON_NUM_THREADS=1
 line() { # model-label arch scene pred seed json-on-stdin
   python3 -c "import json,sys; r=json.load(sys.stdin); s=r['scenes']['$3']; print(json.dumps(dict(model='$1', arch='$2', scene='$3', pred=$4, seed=$5, **s)))"
 }
-for pred in 12 8; do
+for pred in ${PREDS:-12 8}; do
   for scene in eth hotel univ zara1 zara2; do
     "$bin" eval --model cv --dataset "$scene" --pred-len "$pred" --samples 1 --format json | line cv cv "$scene" "$pred" 0
     "$bin" eval --model cv --dataset "$scene" --pred-len "$pred" --samples 20 --protocol scene --seed 0 \
