@@ -1,6 +1,9 @@
 //! What the trainer's end-to-end tests share: the data root, the `neurosym-train` command lines
 //! (single-threaded, quiet), running them, and reading a model file's tensors.
 
+// Each test binary compiles this module and uses only part of it.
+#![allow(dead_code)]
+
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
