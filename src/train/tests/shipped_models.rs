@@ -5,9 +5,9 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use common::{TestResult, eval_json};
+use common::{TestResult, eval_json, repo_root};
 
 /// The JSON lines behind docs/results.md's fair-comparison tables (update it with the table).
 const RESULTS_TABLE: &str = "runs/exp/table-session4.jsonl";
@@ -15,10 +15,6 @@ const RESULTS_TABLE: &str = "runs/exp/table-session4.jsonl";
 /// Far below the three decimals the tables print; the evaluation is deterministic, so any real
 /// change (model, data, sampling, metric) moves the numbers by orders of magnitude more.
 const TOLERANCE: f64 = 1e-9;
-
-fn repo_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
 
 #[test]
 fn every_shipped_results_model_reproduces_the_table() -> TestResult {

@@ -11,9 +11,14 @@ use std::process::{Command, Stdio};
 /// The result of a test.
 pub type TestResult = Result<(), Box<dyn std::error::Error>>;
 
+/// The repository root (the checkout).
+pub fn repo_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
 /// The staged datasets (`shared/datasets` next to the checkout).
 pub fn data_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/datasets")
+    repo_root().join("../shared/datasets")
 }
 
 /// `neurosym-train train <args> --out <out> --data-root <root>`, single-threaded, stdout dropped,
