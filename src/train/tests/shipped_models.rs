@@ -1,7 +1,7 @@
 //! Every model shipped under `models/results/` gives, through `neurosym-train eval`, exactly the
 //! numbers of the results table it was shipped with (docs/results.md, "The fair comparison"; the
-//! table's JSON lines are `RESULTS_TABLE`, made by `scripts/exp-table.sh`). The same check as
-//! `scripts/ship-results.sh --check`, run by `cargo test`.
+//! table's JSON lines are `RESULTS_TABLE`, made by `scripts/exp-table.sh`, or the file named by
+//! `NEUROSYM_RESULTS_TABLE`). `scripts/ship-results.sh` runs this test after copying the models.
 
 mod common;
 
@@ -12,14 +12,14 @@ use common::{TestResult, eval_json, repo_root};
 /// The JSON lines behind docs/results.md's fair-comparison tables (update it with the table).
 const RESULTS_TABLE: &str = "runs/exp/table-session4.jsonl";
 
-/// Far below the three decimals the tables print; the evaluation is deterministic, so any real
-/// change (model, data, sampling, metric) moves the numbers by orders of magnitude more.
-const TOLERANCE: f64 = 1e-9;
-
 #[test]
 fn every_shipped_results_model_reproduces_the_table() -> TestResult {
     let root = repo_root();
-    let table = std::fs::read_to_string(root.join(RESULTS_TABLE))?;
+    let table_path = std::env::var("NEUROSYM_RESULTS_TABLE")
+        .map(PathBuf::from)
+        .unwrap_or_else(|_| root.join(RESULTS_TABLE));
+    let table = std::fs::read_to_string(&table_path)
+        .map_err(|e| format!("{}: {e}", table_path.display()))?;
     let rows: Vec<serde_json::Value> = table
         .lines()
         .filter(|l| !l.trim().is_empty())
@@ -49,7 +49,12 @@ fn every_shipped_results_model_reproduces_the_table() -> TestResult {
         let row = rows
             .iter()
             .find(|r| r["model"] == table_model.as_str())
-            .ok_or_else(|| format!("{table_model} is shipped but not in {RESULTS_TABLE}"))?;
+            .ok_or_else(|| {
+                format!(
+                    "{table_model} is shipped but not in {}",
+                    table_path.display()
+                )
+            })?;
 
         let report = eval_json(
             &[
@@ -67,15 +72,17 @@ fn every_shipped_results_model_reproduces_the_table() -> TestResult {
             file,
         )?;
         let got = &report["scenes"][scene];
+        // Exact: the evaluation is deterministic and the table holds the numbers eval printed.
         for key in ["ade", "fde", "de_std", "fde_std"] {
             let (g, w) = (
                 got[key].as_f64().ok_or("eval gave no number")?,
                 row[key].as_f64().ok_or("table has no number")?,
             );
             assert!(
-                (g - w).abs() <= TOLERANCE,
-                "{}: eval gives {key} {g}, {RESULTS_TABLE} says {w}",
-                file.display()
+                g.to_bits() == w.to_bits(),
+                "{}: eval gives {key} {g}, {} says {w}",
+                file.display(),
+                table_path.display()
             );
         }
         assert_eq!(
@@ -85,5 +92,10 @@ fn every_shipped_results_model_reproduces_the_table() -> TestResult {
             file.display()
         );
     }
+    println!(
+        "{} shipped models checked against {}",
+        shipped.len(),
+        table_path.display()
+    );
     Ok(())
 }
