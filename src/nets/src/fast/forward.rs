@@ -7,6 +7,7 @@
 
 use super::simd::{dot, gemm_acc, lstm_cell, max_rows, relu, relu_sub_rows};
 use super::weights::{FastWeights, PoolWeights};
+use crate::sgan::config::{Decoding, cv_residual};
 use crate::{Error, Result};
 
 /// Rows per encoder / decoder block.
@@ -35,23 +36,54 @@ pub struct BatchInput<'a> {
 /// allocates nothing after the first.
 #[derive(Debug, Default)]
 pub struct FastScratch {
-    out_rel: Vec<f32>,
+    pub(super) out_rel: Vec<f32>,
     gates: Vec<f32>,
     h: Vec<f32>,
     c: Vec<f32>,
-    enc_h: Vec<f32>,
+    /// Encoder final states `(n, h_enc)`.
+    pub(super) enc_h: Vec<f32>,
     pool_u: Vec<f32>,
     pool_v: Vec<f32>,
     pool_x: Vec<f32>,
     pool_y: Vec<f32>,
     pool_in: Vec<f32>,
-    ctx_in: Vec<f32>,
-    ctx_mid: Vec<f32>,
-    ctx: Vec<f32>,
+    /// `[enc_h ; pool]` per agent, `(n, h_enc + bottleneck)`.
+    pub(super) ctx_in: Vec<f32>,
+    /// `mlp_decoder_context` hidden layer after its ReLU, `(n, mlp)`.
+    pub(super) ctx_mid: Vec<f32>,
+    /// The context after its ReLU, `(n, ctx)`.
+    pub(super) ctx: Vec<f32>,
     dec_p: Vec<f32>,
     dec_q: Vec<f32>,
     row_agent: Vec<u32>,
     row_noise: Vec<u32>,
+}
+
+/// Which pair carries the pooling max, per ego and channel: the only pairs a gradient of the
+/// pooling output reaches (ties included, as a max's gradient goes to every maximal element).
+/// Channels whose max is 0 (every pair's ReLU output is 0) are left out: their gradient stops at
+/// the ReLU.
+#[derive(Debug, Default)]
+pub(super) struct PoolRecord {
+    /// `(ego, neighbour, channel)`, agent indices in the batch, egos in increasing order.
+    pub active: Vec<(u32, u32, u32)>,
+}
+
+impl PoolRecord {
+    /// Records ego `ego`'s maximal pairs: `y` `(p, width)` the pair outputs of neighbours
+    /// `first ..`, `max` the pooled row.
+    fn push_ego(&mut self, ego: usize, first: usize, y: &[f32], max: &[f32], p: usize) {
+        let width = max.len();
+        for (c, &m) in max.iter().enumerate() {
+            if m > 0.0 {
+                for j in 0..p {
+                    if y[j * width + c] == m {
+                        self.active.push((ego as u32, (first + j) as u32, c as u32));
+                    }
+                }
+            }
+        }
+    }
 }
 
 /// `v[..len]`, growing `v` if needed (contents unspecified).
@@ -77,6 +109,17 @@ fn affine2(out: &mut [f32], bias: &[f32], a_t: &[f32], x: f32, y: f32) {
     for (((o, &b), &p), &q) in out[..w].iter_mut().zip(bias).zip(ax).zip(ay) {
         *o = b + x * p + y * q;
     }
+}
+
+/// Sizes of a checked [`BatchInput`].
+#[derive(Debug, Clone, Copy)]
+pub(super) struct BatchDims {
+    /// Agents.
+    pub n: usize,
+    /// Samples over all scenes.
+    pub total_k: usize,
+    /// Decoder rows (`Σ K·P`).
+    pub rows: usize,
 }
 
 /// The SGAN-family generator on plain f32 buffers.
@@ -113,6 +156,15 @@ impl FastSgan {
         input: &BatchInput<'_>,
         scratch: &'s mut FastScratch,
     ) -> Result<&'s [f32]> {
+        let BatchDims { n, total_k, rows } = self.check_input(input)?;
+        self.encode(input, n, scratch);
+        self.pool_and_context(input, n, scratch, None);
+        self.decode(input, n, total_k, rows, scratch);
+        Ok(&scratch.out_rel[..rows * input.steps * 2])
+    }
+
+    /// Checks that the buffers of `input` fit each other and the model.
+    pub(super) fn check_input(&self, input: &BatchInput<'_>) -> Result<BatchDims> {
         let w = &self.w;
         let t_len = w.obs_len;
         let n: usize = input.sizes.iter().sum();
@@ -152,10 +204,24 @@ impl FastSgan {
                 w.pred_len
             )));
         }
-        self.encode(input, n, scratch);
-        self.pool_and_context(input, n, scratch);
+        Ok(BatchDims { n, total_k, rows })
+    }
+
+    /// The forward after the encoder, for training: `scratch.enc_h` must hold the encoder's final
+    /// states; `record` collects the pooling's maximal pairs. `dims` from
+    /// [`FastSgan::check_input`]; returns `(rows, steps, 2)`.
+    pub(super) fn forward_encoded<'s>(
+        &self,
+        input: &BatchInput<'_>,
+        dims: BatchDims,
+        scratch: &'s mut FastScratch,
+        record: &mut PoolRecord,
+    ) -> &'s [f32] {
+        let BatchDims { n, total_k, rows } = dims;
+        record.active.clear();
+        self.pool_and_context(input, n, scratch, Some(record));
         self.decode(input, n, total_k, rows, scratch);
-        Ok(&scratch.out_rel[..rows * input.steps * 2])
+        &scratch.out_rel[..rows * input.steps * 2]
     }
 
     /// Encoder over all agents: `scratch.enc_h` `(n, h_enc)`.
@@ -190,7 +256,13 @@ impl FastSgan {
 
     /// Pooling per scene, then `mlp_decoder_context` and the decoder's per-agent step-0 gates:
     /// `scratch.dec_p` `(n, 4 h_dec)`.
-    fn pool_and_context(&self, input: &BatchInput<'_>, n: usize, s: &mut FastScratch) {
+    fn pool_and_context(
+        &self,
+        input: &BatchInput<'_>,
+        n: usize,
+        s: &mut FastScratch,
+        mut record: Option<&mut PoolRecord>,
+    ) {
         let w = &self.w;
         let (he, t_len, bott, hid) = (w.h_enc, w.obs_len, w.bottleneck, w.pool_hid);
         let in_dim = he + bott;
@@ -237,6 +309,9 @@ impl FastSgan {
                         let out = &mut ctx_in[(off + i) * in_dim + he..][..bott];
                         out.fill(0.0);
                         max_rows(y, out, p, bott);
+                        if let Some(rec) = record.as_deref_mut() {
+                            rec.push_ego(off + i, off, y, out, p);
+                        }
                     }
                 }
                 PoolWeights::NeuroSym(nw) => {
@@ -269,6 +344,9 @@ impl FastSgan {
                         let out = &mut ctx_in[(off + i) * in_dim + he..][..bott];
                         out.fill(0.0);
                         max_rows(y, out, p, bott);
+                        if let Some(rec) = record.as_deref_mut() {
+                            rec.push_ego(off + i, off, y, out, p);
+                        }
                     }
                 }
             }
@@ -360,6 +438,17 @@ impl FastSgan {
                     let at = ((r0 + r) * steps + t) * 2;
                     out[at] = dot(hr, wx) + w.b_pos[0];
                     out[at + 1] = dot(hr, wy) + w.b_pos[1];
+                }
+            }
+            if w.decoding == Decoding::CvResidual {
+                let last = (w.obs_len - 1) * n;
+                for r in r0..r0 + b {
+                    let at = (last + row_agent[r] as usize) * 2;
+                    let v = [input.obs_rel[at], input.obs_rel[at + 1]];
+                    for o in out[r * steps * 2..][..steps * 2].chunks_exact_mut(2) {
+                        let d = cv_residual(v, [o[0], o[1]]);
+                        (o[0], o[1]) = (d[0], d[1]);
+                    }
                 }
             }
             r0 += b;

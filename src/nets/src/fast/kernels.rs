@@ -103,6 +103,91 @@ fn column_block<const FMA: bool, const MR: usize, const NR: usize>(
     }
 }
 
+/// `out (m, n) += aᵀ · b` with `a` stored `(k, m)` and `b` `(k, n)`: the weight gradient
+/// `dW += dYᵀ X` of a linear layer over `k` rows.
+///
+/// Same register tiles as [`gemm_acc`]; the `MR` entries of a column of `a` are read with a
+/// stride of `m`.
+#[inline(always)]
+pub(super) fn gemm_tn_acc<const FMA: bool, const MR: usize>(
+    a: &[f32],
+    m: usize,
+    k: usize,
+    b: &[f32],
+    n: usize,
+    out: &mut [f32],
+) {
+    assert!(
+        a.len() >= m * k && b.len() >= k * n && out.len() >= m * n,
+        "gemm_tn_acc: buffers too small for ({k}, {m})ᵀ x ({k}, {n})"
+    );
+    let mut j0 = 0;
+    while j0 + 16 <= n {
+        tn_column_block::<FMA, MR, 16>(a, m, k, b, n, out, j0);
+        j0 += 16;
+    }
+    while j0 + 8 <= n {
+        tn_column_block::<FMA, MR, 8>(a, m, k, b, n, out, j0);
+        j0 += 8;
+    }
+    if j0 < n {
+        for kk in 0..k {
+            for i in 0..m {
+                let av = a[kk * m + i];
+                for j in j0..n {
+                    out[i * n + j] = madd::<FMA>(av, b[kk * n + j], out[i * n + j]);
+                }
+            }
+        }
+    }
+}
+
+/// Columns `j0 .. j0 + NR` of [`gemm_tn_acc`], all rows.
+#[inline(always)]
+fn tn_column_block<const FMA: bool, const MR: usize, const NR: usize>(
+    a: &[f32],
+    m: usize,
+    k: usize,
+    b: &[f32],
+    n: usize,
+    out: &mut [f32],
+    j0: usize,
+) {
+    let mut i0 = 0;
+    while i0 + MR <= m {
+        let mut acc = [[0f32; NR]; MR];
+        for (r, acc_r) in acc.iter_mut().enumerate() {
+            acc_r.copy_from_slice(&out[(i0 + r) * n + j0..][..NR]);
+        }
+        for kk in 0..k {
+            let bv = &b[kk * n + j0..][..NR];
+            let av = &a[kk * m + i0..][..MR];
+            for (acc_r, &x) in acc.iter_mut().zip(av) {
+                for c in 0..NR {
+                    acc_r[c] = madd::<FMA>(x, bv[c], acc_r[c]);
+                }
+            }
+        }
+        for (r, acc_r) in acc.iter().enumerate() {
+            out[(i0 + r) * n + j0..][..NR].copy_from_slice(acc_r);
+        }
+        i0 += MR;
+    }
+    while i0 < m {
+        let mut acc = [0f32; NR];
+        acc.copy_from_slice(&out[i0 * n + j0..][..NR]);
+        for kk in 0..k {
+            let x = a[kk * m + i0];
+            let bv = &b[kk * n + j0..][..NR];
+            for c in 0..NR {
+                acc[c] = madd::<FMA>(x, bv[c], acc[c]);
+            }
+        }
+        out[i0 * n + j0..][..NR].copy_from_slice(&acc);
+        i0 += 1;
+    }
+}
+
 /// The LSTM pointwise step for `rows` rows: `gates (rows, 4h)` with blocks i, f, g, o per row
 /// (PyTorch order), state `c`, `h` `(rows, h)` updated in place:
 /// `c' = σ(f) c + σ(i) tanh(g)`, `h' = σ(o) tanh(c')`.

@@ -10,35 +10,42 @@
 //! - [`FastSganPredictor`]: the [`Predictor`] around it, with the same noise draws as
 //!   [`SganPredictor`] (per job `Rng::new(seed)`, one `noise_dim` vector per sample in sample order,
 //!   shared by the scene's agents) and the same [`PairWeighting`], so both give the same forecast for
-//!   the same job (to float rounding; tested to 1e-5 m).
+//!   the same job (to float rounding; tested to 1e-5 m). Packing, noise draw and displacement
+//!   accumulation are [`crate::sgan::packing`]'s, shared with [`SganPredictor`].
 //! - [`simd`]: run-time selection of an AVX-512F or AVX2 + FMA build of the kernels.
 //! - [`flops_per_scene`]: the arithmetic this path performs per scene.
 //!
-//! [`crate::loader::predictor_from_bytes`] serves this path for the SGAN family unless
-//! `NEUROSYM_INFERENCE=candle` ([`InferenceBackend`]).
+//! [`crate::loader::predictor_from_bytes`] serves this path for the SGAN family;
+//! [`crate::loader::predictor_from_bytes_with`] takes the [`InferenceBackend`] (the server's
+//! `inference` setting).
 
 mod flops;
 mod forward;
 mod kernels;
 pub mod simd;
+mod train;
 mod weights;
 
 use std::collections::HashMap;
 use std::sync::Mutex;
 
 use candle_core::Tensor;
-use neurosym_core::rng::Rng;
 
 pub use flops::{FlopCount, flops_per_scene};
 pub use forward::{BatchInput, FastScratch, FastSgan};
+pub use train::{FastGeneratorStep, StepOutput, TrainBatch};
 
 use crate::model_file::{Manifest, ModelFileError};
 use crate::predictor::{ModelSpec, PredictJob, Prediction, Predictor, check_job};
-use crate::sgan_predictor::{PairWeighting, SganPredictor};
+use crate::sgan::{PairWeighting, packing};
+use crate::sgan_predictor::SganPredictor;
 use crate::{Error, Result};
 
-/// Which implementation serves the SGAN family.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// Which implementation serves the SGAN family (`fast` or `candle` in configuration files and on
+/// the command line, with the `clap` feature).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum InferenceBackend {
     /// [`FastSganPredictor`] (the default).
     #[default]
@@ -47,30 +54,15 @@ pub enum InferenceBackend {
     Candle,
 }
 
-impl InferenceBackend {
-    /// The environment variable that selects the backend: `fast` (default) or `candle`.
-    pub const ENV: &'static str = "NEUROSYM_INFERENCE";
-
-    /// Reads [`InferenceBackend::ENV`]; unset or empty means [`InferenceBackend::Fast`], and any
-    /// value other than `fast` / `candle` is an error (a typo should not silently pick one).
-    pub fn from_env() -> Result<Self> {
-        match std::env::var(Self::ENV) {
-            Err(std::env::VarError::NotPresent) => Ok(Self::Fast),
-            Ok(v) => v.parse(),
-            Err(e) => Err(Error::Config(format!("{}: {e}", Self::ENV))),
-        }
-    }
-}
-
 impl std::str::FromStr for InferenceBackend {
     type Err = Error;
+    /// `fast` (or empty) or `candle`; anything else is an error (a typo must not pick one).
     fn from_str(s: &str) -> Result<Self> {
         match s.trim() {
             "" | "fast" => Ok(Self::Fast),
             "candle" => Ok(Self::Candle),
             other => Err(Error::Config(format!(
-                "{}={other:?}: expected `fast` or `candle`",
-                Self::ENV
+                "inference backend {other:?}: expected `fast` or `candle`"
             ))),
         }
     }
@@ -164,57 +156,32 @@ impl FastSganPredictor {
             .push(s);
     }
 
-    /// Flattens the live jobs (`b.live`) into `b`; returns the decoder steps to run.
+    /// Flattens the live jobs (`b.live`) into `b` (the layout of [`packing`]); returns the
+    /// decoder steps to run.
     fn flatten(&self, jobs: &[PredictJob<'_>], b: &mut InputBuffers) -> Result<usize> {
         let t_len = self.model.obs_len();
         let nd = self.model.noise_dim();
         b.sizes.clear();
         b.samples.clear();
         b.noise.clear();
-        b.pair_weights.clear();
         let mut steps = 0;
         for &i in &b.live {
             let j = &jobs[i];
             b.sizes.push(j.scene.num_agents);
             b.samples.push(j.options.samples);
             steps = steps.max(j.options.horizon.min(self.model.pred_len()));
+            // One vector per sample, not repeated per agent: the forward broadcasts it.
+            packing::draw_noise(j.options, nd, &mut b.noise);
         }
-        let n: usize = b.sizes.iter().sum();
-        b.obs_abs.resize(t_len * n * 2, 0.0);
-        b.obs_rel.resize(t_len * n * 2, 0.0);
-        let mut off = 0;
-        for &i in &b.live {
-            let sc = jobs[i].scene;
-            let p = sc.num_agents;
-            for t in 0..t_len {
-                for a in 0..p {
-                    let at = (t * n + off + a) * 2;
-                    let q = sc.positions[t * p + a];
-                    b.obs_abs[at] = q[0] as f32;
-                    b.obs_abs[at + 1] = q[1] as f32;
-                    // displacements in f64, as the candle path computes them
-                    let d = if t == 0 {
-                        [0.0, 0.0]
-                    } else {
-                        let prev = sc.positions[(t - 1) * p + a];
-                        [q[0] - prev[0], q[1] - prev[1]]
-                    };
-                    b.obs_rel[at] = d[0] as f32;
-                    b.obs_rel[at + 1] = d[1] as f32;
-                }
-            }
-            if let Some(w) = &self.weighting {
-                w.append(&sc.positions, p, t_len, &mut b.pair_weights)?;
-            }
-            // Noise as SganPredictor draws it: one vector per sample from the job's own generator.
-            let mut rng = Rng::new(jobs[i].options.seed);
-            for _ in 0..jobs[i].options.samples {
-                let start = b.noise.len();
-                b.noise.resize(start + nd, 0.0);
-                rng.fill_normal_f32(&mut b.noise[start..]);
-            }
-            off += p;
-        }
+        packing::pack_observations(
+            jobs,
+            &b.live,
+            t_len,
+            self.weighting.as_ref(),
+            &mut b.obs_abs,
+            &mut b.obs_rel,
+            &mut b.pair_weights,
+        )?;
         Ok(steps)
     }
 
@@ -232,31 +199,22 @@ impl FastSganPredictor {
             steps,
         };
         let rel = self.model.forward(&input, &mut s.work)?;
-        let t_len = self.model.obs_len();
-        // Accumulate displacements from the last observed position, in f64 (as SganPredictor).
+        // Row-major output: row `row` at step t is at (row·steps + t)·2.
+        let rel_at = |row: usize, t: usize| {
+            let at = (row * steps + t) * 2;
+            [rel[at], rel[at + 1]]
+        };
         let mut row = 0;
         for &i in &b.live {
-            let (sc, o) = (jobs[i].scene, jobs[i].options);
-            let p = sc.num_agents;
-            let h = o.horizon.min(steps);
-            let mut positions = vec![[0.0; 2]; o.samples * o.horizon * p];
-            for k in 0..o.samples {
-                for a in 0..p {
-                    let mut pos = sc.positions[(t_len - 1) * p + a];
-                    let r = &rel[row * steps * 2..][..steps * 2];
-                    for t in 0..h {
-                        pos = [pos[0] + r[2 * t] as f64, pos[1] + r[2 * t + 1] as f64];
-                        positions[(k * o.horizon + t) * p + a] = pos;
-                    }
-                    row += 1;
-                }
-            }
-            out[i] = Prediction {
-                samples: o.samples,
-                horizon: o.horizon,
-                num_agents: p,
-                positions,
-            };
+            let (prediction, next) = packing::accumulate(
+                jobs[i].scene,
+                jobs[i].options,
+                self.model.pred_len(),
+                row,
+                rel_at,
+            );
+            out[i] = prediction;
+            row = next;
         }
         Ok(())
     }
@@ -271,14 +229,7 @@ impl Predictor for FastSganPredictor {
         for job in jobs {
             check_job(&self.spec, job)?;
         }
-        let mut out: Vec<Prediction> = jobs
-            .iter()
-            .map(|j| Prediction {
-                samples: j.options.samples,
-                horizon: j.options.horizon,
-                ..Prediction::default()
-            })
-            .collect();
+        let mut out = packing::empty_predictions(jobs);
         if jobs.iter().all(|j| j.scene.num_agents == 0) {
             return Ok(out);
         }

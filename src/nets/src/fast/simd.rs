@@ -70,6 +70,18 @@ mod avx2 {
     }
 
     #[target_feature(enable = "avx2,fma")]
+    pub(super) fn gemm_tn_acc(
+        a: &[f32],
+        m: usize,
+        kd: usize,
+        b: &[f32],
+        n: usize,
+        out: &mut [f32],
+    ) {
+        k::gemm_tn_acc::<true, 4>(a, m, kd, b, n, out);
+    }
+
+    #[target_feature(enable = "avx2,fma")]
     pub(super) fn lstm_cell(gates: &[f32], c: &mut [f32], h: &mut [f32], rows: usize, hd: usize) {
         k::lstm_cell(gates, c, h, rows, hd);
     }
@@ -107,6 +119,18 @@ mod avx512 {
     #[target_feature(enable = "avx512f,avx2,fma")]
     pub(super) fn gemm_acc(a: &[f32], m: usize, kd: usize, bt: &[f32], n: usize, out: &mut [f32]) {
         k::gemm_acc::<true, 8>(a, m, kd, bt, n, out);
+    }
+
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    pub(super) fn gemm_tn_acc(
+        a: &[f32],
+        m: usize,
+        kd: usize,
+        b: &[f32],
+        n: usize,
+        out: &mut [f32],
+    ) {
+        k::gemm_tn_acc::<true, 8>(a, m, kd, b, n, out);
     }
 
     #[target_feature(enable = "avx512f,avx2,fma")]
@@ -162,6 +186,14 @@ pub fn gemm_acc(a: &[f32], m: usize, kd: usize, bt: &[f32], n: usize, out: &mut 
     dispatch!(
         gemm_acc(a, m, kd, bt, n, out),
         k::gemm_acc::<false, 4>(a, m, kd, bt, n, out)
+    )
+}
+
+/// `out (m, n) += aᵀ · b`, `a` `(k, m)`, `b` `(k, n)` (row-major).
+pub fn gemm_tn_acc(a: &[f32], m: usize, kd: usize, b: &[f32], n: usize, out: &mut [f32]) {
+    dispatch!(
+        gemm_tn_acc(a, m, kd, b, n, out),
+        k::gemm_tn_acc::<false, 4>(a, m, kd, b, n, out)
     )
 }
 
@@ -247,6 +279,40 @@ mod tests {
                     let mut s = init[i * n + j] as f64;
                     for kk in 0..kd {
                         s += a[i * kd + kk] as f64 * bt[kk * n + j] as f64;
+                    }
+                    let tol = 1e-5 * (kd as f64).sqrt().max(1.0);
+                    assert!(
+                        (out[i * n + j] as f64 - s).abs() < tol,
+                        "({m},{kd},{n}) at {i},{j}"
+                    );
+                    assert!((portable[i * n + j] as f64 - s).abs() < tol);
+                }
+            }
+        }
+    }
+
+    /// The transposed gemm against a naive loop, on sizes that hit every tile and tail.
+    #[test]
+    fn gemm_tn_matches_naive() {
+        for &(m, kd, n) in &[
+            (1, 1, 1),
+            (5, 3, 7),
+            (128, 9, 32),
+            (512, 13, 24),
+            (9, 4, 17),
+        ] {
+            let a = data(kd * m, 8);
+            let b = data(kd * n, 9);
+            let init = data(m * n, 10);
+            let mut out = init.clone();
+            gemm_tn_acc(&a, m, kd, &b, n, &mut out);
+            let mut portable = init.clone();
+            k::gemm_tn_acc::<false, 4>(&a, m, kd, &b, n, &mut portable);
+            for i in 0..m {
+                for j in 0..n {
+                    let mut s = init[i * n + j] as f64;
+                    for kk in 0..kd {
+                        s += a[kk * m + i] as f64 * b[kk * n + j] as f64;
                     }
                     let tol = 1e-5 * (kd as f64).sqrt().max(1.0);
                     assert!(

@@ -15,6 +15,7 @@ use std::collections::HashMap;
 use candle_core::{DType, Tensor};
 
 use crate::model_file::ModelFileError;
+use crate::sgan::config::Decoding;
 use crate::sgan::{Pooling, SganConfig};
 
 /// SGAN `PoolHiddenNet`, factorised: `pre_ij = relu(u_j − v_i)` with `v = p Mᵀ`,
@@ -112,6 +113,8 @@ pub(super) struct FastWeights {
     pub w_pos: Vec<f32>,
     /// `hidden2pos.bias`, (2).
     pub b_pos: Vec<f32>,
+    /// What `hidden2pos` gives (see [`crate::sgan::config::Decoding`]).
+    pub decoding: Decoding,
 }
 
 /// A row-major f64 matrix, for the load-time products.
@@ -373,6 +376,7 @@ impl FastWeights {
             dec_fold_bias: to_f32(&fold_bias),
             w_pos: w_pos.f32(),
             b_pos: to_f32(&b_pos),
+            decoding: cfg.decoding,
         })
     }
 }

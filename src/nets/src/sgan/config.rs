@@ -58,6 +58,44 @@ pub enum DiscriminatorType {
     Global,
 }
 
+/// What the decoder's output means.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum Decoding {
+    /// SGAN: `hidden2pos` gives each step's displacement in world coordinates.
+    #[default]
+    #[serde(rename = "absolute")]
+    Absolute,
+    /// A residual on top of constant velocity, in the agent's heading frame: the displacement of
+    /// every step is `v + R(v) r_t`, `v` the last observed displacement, `R(v)` the rotation that
+    /// takes the x axis onto `v` (the identity when `|v|` < [`HEADING_MIN_SPEED`]), `r_t` the
+    /// `hidden2pos` output (also what the decoder feeds back). With `hidden2pos` at zero the model
+    /// is exactly constant velocity, and a standing agent stays put.
+    #[serde(rename = "cv_residual")]
+    CvResidual,
+}
+
+/// Below this displacement per step (metres) an agent has no heading: its residual frame is the
+/// world frame.
+pub const HEADING_MIN_SPEED: f32 = 1e-4;
+
+/// The displacement of one step under [`Decoding::CvResidual`]: `v + R(v) r`.
+#[inline]
+pub fn cv_residual(v: [f32; 2], r: [f32; 2]) -> [f32; 2] {
+    let (c, s) = heading(v);
+    [v[0] + c * r[0] - s * r[1], v[1] + s * r[0] + c * r[1]]
+}
+
+/// `(cos, sin)` of the heading of displacement `v` (`(1, 0)` below [`HEADING_MIN_SPEED`]).
+#[inline]
+pub fn heading(v: [f32; 2]) -> (f32, f32) {
+    let norm = v[0].hypot(v[1]);
+    if norm < HEADING_MIN_SPEED {
+        (1.0, 0.0)
+    } else {
+        (v[0] / norm, v[1] / norm)
+    }
+}
+
 /// Hyper-parameters of the SGAN generator and discriminator.
 ///
 /// `Default` is SGAN-20VP-20 (pred_len 12); [`SganConfig::sgan_20v_20`] and [`SganConfig::neurosym`]
@@ -93,6 +131,8 @@ pub struct SganConfig {
     pub encoder_h_dim_d: usize,
     /// Discriminator classifier input.
     pub d_type: DiscriminatorType,
+    /// What the decoder's output means (SGAN: absolute displacements).
+    pub decoding: Decoding,
 }
 
 impl Default for SganConfig {
@@ -119,6 +159,7 @@ impl SganConfig {
             pool_mlp_dim: 512,
             encoder_h_dim_d: 48,
             d_type: DiscriminatorType::Global,
+            decoding: Decoding::Absolute,
         }
     }
 

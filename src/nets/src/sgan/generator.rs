@@ -9,10 +9,10 @@
 //! Tensor names: `encoder.*`, `pool_net.*` (SGAN pooling) or `pool_net_g.*` (NeuroSyM pooling, as in the
 //! original NeuroSyM code), `mlp_decoder_context.{0,2}.*`, `decoder.*`.
 
-use candle_core::{Device, Tensor};
+use candle_core::Tensor;
 use candle_nn::{Module, VarBuilder};
 
-use super::config::{NoiseMixType, NoiseType, Pooling, SganConfig};
+use super::config::{Decoding, NoiseMixType, Pooling, SganConfig, heading};
 use super::decoder::Decoder;
 use super::encoder::Encoder;
 use super::mlp::Mlp;
@@ -192,14 +192,18 @@ impl Generator {
         // (n, 2) -> (k·n, 2), sample-major
         let last_rel = last_rel.repeat((k, 1))?;
         // (k·n, h_dec), (k·n, 2) -> (pred_len, k·n, 2)
-        self.decoder.forward(&h0, &last_rel)
+        self.decode_rows(&h0, &last_rel)
     }
 
     /// Runs the decoder on caller-built rows: `h0` `(m, h_dec)` (context and noise already joined,
     /// e.g. rows of several jobs with different sample counts) and the last observed displacement of
     /// each row `(m, 2)`; returns displacements `(pred_len, m, 2)`.
     pub fn decode_rows(&self, h0: &Tensor, last_rel: &Tensor) -> Result<Tensor> {
-        self.decoder.forward(h0, last_rel)
+        let out = self.decoder.forward(h0, last_rel)?;
+        match self.cfg.decoding {
+            Decoding::Absolute => Ok(out),
+            Decoding::CvResidual => cv_residual_rows(&out, last_rel),
+        }
     }
 
     /// encode → context → decode: observed absolute positions and displacements `(obs_len, n, 2)`, NeuroSyM
@@ -222,22 +226,6 @@ impl Generator {
         self.decode(&ctx, noise, scenes, &last_rel)
     }
 
-    /// Draws noise for `k` samples with the configured distribution and mix: `(k, S or n, noise_dim)`.
-    ///
-    /// Uses candle's own random source, which is not seedable on CPU; pass noise from a seeded generator
-    /// when results must be reproducible.
-    pub fn sample_noise(&self, k: usize, scenes: &SceneIndex, device: &Device) -> Result<Tensor> {
-        let groups = match self.cfg.noise_mix_type {
-            NoiseMixType::Global => scenes.num_scenes(),
-            NoiseMixType::Ped => scenes.num_agents(),
-        };
-        let shape = (k, groups, self.cfg.noise_dim);
-        Ok(match self.cfg.noise_type {
-            NoiseType::Gaussian => Tensor::randn(0f32, 1f32, shape, device)?,
-            NoiseType::Uniform => Tensor::rand(-1f32, 1f32, shape, device)?,
-        })
-    }
-
     fn check_time(&self, name: &str, t: &Tensor, len: usize) -> Result<()> {
         match t.dims() {
             [tl, _, 2] if *tl == len => Ok(()),
@@ -246,6 +234,30 @@ impl Generator {
             ))),
         }
     }
+}
+
+/// [`Decoding::CvResidual`] on decoder outputs `r` `(T, m, 2)` with each row's last observed
+/// displacement `v` `(m, 2)`: `v + R(v) r_t` (the rotation has no gradient: it depends on the
+/// observations only).
+fn cv_residual_rows(r: &Tensor, v: &Tensor) -> Result<Tensor> {
+    let m = v.dim(0)?;
+    let vs = v.to_dtype(candle_core::DType::F32)?.to_vec2::<f32>()?;
+    let (mut cos, mut sin) = (Vec::with_capacity(m), Vec::with_capacity(m));
+    for row in &vs {
+        let (c, s) = heading([row[0], row[1]]);
+        cos.push(c);
+        sin.push(s);
+    }
+    let dev = r.device();
+    // (m,) -> (1, m, 1)
+    let cos = Tensor::from_vec(cos, (1, m, 1), dev)?;
+    let sin = Tensor::from_vec(sin, (1, m, 1), dev)?;
+    let (rx, ry) = (r.narrow(2, 0, 1)?, r.narrow(2, 1, 1)?);
+    // (T, m, 1) each
+    let dx = (rx.broadcast_mul(&cos)? - ry.broadcast_mul(&sin)?)?;
+    let dy = (rx.broadcast_mul(&sin)? + ry.broadcast_mul(&cos)?)?;
+    // (T, m, 2) + (1, m, 2)
+    Ok(Tensor::cat(&[&dx, &dy], 2)?.broadcast_add(&v.unsqueeze(0)?)?)
 }
 
 /// Displacements to positions: `start_pos + cumsum_t(rel)`.

@@ -1,0 +1,222 @@
+//! The fast training step against candle's autograd: on fixed batches of real ETH/UCY windows,
+//! for every generator of the SGAN family (with and without the CV-residual decoding), the
+//! variety loss, the winning samples and every parameter's gradient agree (gradients to 1e-4 of
+//! each tensor's largest entry).
+
+mod common;
+
+use std::collections::HashMap;
+
+use candle_core::{DType, Device, Tensor};
+use candle_nn::{VarBuilder, VarMap};
+use common::{Rng, TestResult, neurosym_weights, reseed};
+use neurosym_core::dataset::{EthUcyScene, Split, data_root};
+use neurosym_core::window::{SceneWindow, WindowConfig, WindowSet};
+use neurosym_nets::fast::{FastGeneratorStep, TrainBatch};
+use neurosym_nets::sgan::config::Decoding;
+use neurosym_nets::sgan::{
+    Generator, Pooling, SceneIndex, SganConfig, l2_loss_samples, variety_loss,
+};
+
+const K: usize = 20;
+
+/// A batch of real windows, flattened as the fast step reads it.
+struct Flat {
+    sizes: Vec<usize>,
+    obs_abs: Vec<f32>,
+    obs_rel: Vec<f32>,
+    pred_rel: Vec<f32>,
+    weights: Vec<f32>,
+    /// `(S, K, d)`
+    noise: Vec<f32>,
+}
+
+fn windows(scene: EthUcyScene, take: usize) -> TestResult<Vec<SceneWindow>> {
+    let all =
+        WindowSet::eth_ucy(&data_root(None), scene, Split::Val, WindowConfig::sgan(12))?.windows;
+    let step = (all.len() / take).max(1);
+    Ok(all.into_iter().step_by(step).take(take).collect())
+}
+
+fn flatten(w: &[SceneWindow], cfg: &SganConfig, rng: &mut Rng) -> TestResult<Flat> {
+    let (t_obs, t_pred) = (cfg.obs_len, cfg.pred_len);
+    let sizes: Vec<usize> = w.iter().map(SceneWindow::num_agents).collect();
+    let n: usize = sizes.iter().sum();
+    let (mut obs_abs, mut obs_rel) = (vec![0f32; t_obs * n * 2], vec![0f32; t_obs * n * 2]);
+    let mut pred_rel = vec![0f32; t_pred * n * 2];
+    let mut off = 0;
+    for win in w {
+        for a in 0..win.num_agents() {
+            for t in 0..t_obs + t_pred {
+                let (p, r) = (win.pos(t, a), win.rel(t, a));
+                if t < t_obs {
+                    let at = (t * n + off + a) * 2;
+                    obs_abs[at] = p[0] as f32;
+                    obs_abs[at + 1] = p[1] as f32;
+                    obs_rel[at] = r[0] as f32;
+                    obs_rel[at + 1] = r[1] as f32;
+                } else {
+                    let at = ((t - t_obs) * n + off + a) * 2;
+                    pred_rel[at] = r[0] as f32;
+                    pred_rel[at + 1] = r[1] as f32;
+                }
+            }
+        }
+        off += win.num_agents();
+    }
+    let weights = match cfg.pooling {
+        Pooling::NeuroSym => neurosym_weights(rng, &sizes, t_obs)?
+            .flatten_all()?
+            .to_vec1()?,
+        _ => Vec::new(),
+    };
+    let noise = rng.normal_vec(sizes.len() * K * cfg.noise_dim, 1.0);
+    Ok(Flat {
+        sizes,
+        obs_abs,
+        obs_rel,
+        pred_rel,
+        weights,
+        noise,
+    })
+}
+
+/// Candle's loss, winners and gradients, back-propagating through all K samples.
+fn candle_reference(
+    g: &Generator,
+    vars: &VarMap,
+    f: &Flat,
+    cfg: &SganConfig,
+) -> TestResult<(f64, Vec<usize>, HashMap<String, Tensor>)> {
+    let dev = Device::Cpu;
+    let n: usize = f.sizes.iter().sum();
+    let s = f.sizes.len();
+    let scenes = SceneIndex::from_sizes(&f.sizes, &dev)?;
+    let obs_abs = Tensor::from_slice(&f.obs_abs, (cfg.obs_len, n, 2), &dev)?;
+    let obs_rel = Tensor::from_slice(&f.obs_rel, (cfg.obs_len, n, 2), &dev)?;
+    let pred_rel = Tensor::from_slice(&f.pred_rel, (cfg.pred_len, n, 2), &dev)?;
+    let weights = (!f.weights.is_empty())
+        .then(|| {
+            Tensor::from_slice(
+                &f.weights,
+                (f.weights.len() / cfg.obs_len, cfg.obs_len),
+                &dev,
+            )
+        })
+        .transpose()?;
+    // (S, K, d) -> (K, S, d)
+    let z = Tensor::from_slice(&f.noise, (s, K, cfg.noise_dim), &dev)?
+        .transpose(0, 1)?
+        .contiguous()?;
+    let fake = g.forward(&obs_abs, &obs_rel, &scenes, weights.as_ref(), &z)?;
+    let loss = variety_loss(&fake, &pred_rel, None, &scenes)?;
+    let per_scene = scenes
+        .scene_sums(&l2_loss_samples(&fake, &pred_rel, None)?)?
+        .to_vec2::<f32>()?;
+    let winners = (0..s)
+        .map(|sc| {
+            (0..K).fold(0, |b, k| {
+                if per_scene[k][sc] < per_scene[b][sc] {
+                    k
+                } else {
+                    b
+                }
+            })
+        })
+        .collect();
+    let grads = loss.backward()?;
+    let data = vars.data().lock().map_err(|e| e.to_string())?;
+    let mut out = HashMap::new();
+    for (name, var) in data.iter() {
+        let gr = grads
+            .get(var.as_tensor())
+            .ok_or_else(|| format!("no gradient for {name}"))?;
+        out.insert(name.clone(), gr.clone());
+    }
+    Ok((loss.to_scalar::<f32>()? as f64, winners, out))
+}
+
+fn check(cfg: SganConfig, scene: EthUcyScene, seed: u64) -> TestResult {
+    let vars = VarMap::new();
+    let g = Generator::new(
+        &cfg,
+        VarBuilder::from_varmap(&vars, DType::F32, &Device::Cpu),
+    )?;
+    reseed(&vars, seed)?;
+    let mut rng = Rng::new(seed + 100);
+    let f = flatten(&windows(scene, 12)?, &cfg, &mut rng)?;
+    let (loss, winners, want) = candle_reference(&g, &vars, &f, &cfg)?;
+    let tensors: HashMap<String, Tensor> = vars
+        .data()
+        .lock()
+        .map_err(|e| e.to_string())?
+        .iter()
+        .map(|(k, v)| (k.clone(), v.as_tensor().clone()))
+        .collect();
+    let batch = TrainBatch {
+        sizes: &f.sizes,
+        obs_abs: &f.obs_abs,
+        obs_rel: &f.obs_rel,
+        pair_weights: &f.weights,
+        pred_rel: &f.pred_rel,
+        noise: &f.noise,
+        samples: K,
+    };
+    let mut step = FastGeneratorStep::new();
+    let out = step.step(&cfg, &tensors, &batch, 1.0)?;
+    let what = format!("{:?}/{:?} on {scene}", cfg.pooling, cfg.decoding);
+    assert_eq!(out.winners, winners, "{what}: winners");
+    assert!(
+        (out.l2 - loss).abs() <= 1e-5 * loss.abs(),
+        "{what}: loss {} vs {loss}",
+        out.l2
+    );
+    let got = step.gradients()?;
+    assert_eq!(got.len(), want.len(), "{what}: gradient count");
+    for (name, w) in &want {
+        let gt = got
+            .get(name)
+            .ok_or_else(|| format!("{what}: no fast gradient for {name}"))?;
+        let scale = w.abs()?.flatten_all()?.max(0)?.to_scalar::<f32>()?;
+        let diff = (gt - w)?.abs()?.flatten_all()?.max(0)?.to_scalar::<f32>()?;
+        assert!(scale > 0.0, "{what}: {name} has a zero gradient");
+        assert!(
+            diff <= 1e-4 * scale,
+            "{what}: {name}: max diff {diff} (scale {scale})"
+        );
+    }
+    Ok(())
+}
+
+fn configs() -> Vec<SganConfig> {
+    let mut out = Vec::new();
+    for base in [
+        SganConfig::sgan_20vp_20(),
+        SganConfig::neurosym(),
+        SganConfig::sgan_20v_20(),
+    ] {
+        for decoding in [Decoding::Absolute, Decoding::CvResidual] {
+            out.push(SganConfig {
+                decoding,
+                ..base.clone()
+            });
+        }
+    }
+    out
+}
+
+#[test]
+fn fast_gradients_equal_candle_autograd_on_hotel() -> TestResult {
+    for (i, cfg) in configs().into_iter().enumerate() {
+        check(cfg, EthUcyScene::Hotel, 7 + i as u64)?;
+    }
+    Ok(())
+}
+
+#[test]
+fn fast_gradients_equal_candle_autograd_on_zara1() -> TestResult {
+    for (i, cfg) in configs().into_iter().enumerate() {
+        check(cfg, EthUcyScene::Zara1, 31 + i as u64)?;
+    }
+    Ok(())
+}
