@@ -5,8 +5,8 @@ with the same number of threads (see bench/README.md).
 The PyTorch model below is Social GAN's `TrajectoryGenerator` (agrimgupta92/sgan, `sgan/models.py`)
 restricted to what the released SGAN-20VP-20 / SGAN-20V-20 checkpoints use (pool_net or no
 pooling, global noise, no batch norm, dropout 0, one LSTM layer), with the original parameter
-names, so the released weights in shared/reference/sgan-released/ load with `strict=True`.
-`--check-golden` runs it on the golden vectors of shared/reference/sgan-released/golden/.
+names, so the released weights in data/sgan-released/ load with `strict=True`.
+`--check-golden` runs it on the golden vectors of data/sgan-released/golden/.
 
 PyTorch is timed two ways:
   * `original`: K = 20 generator calls per scene, as SGAN's evaluate_model.py does;
@@ -33,7 +33,7 @@ from safetensors import safe_open
 from safetensors.torch import load_file
 
 ROOT = Path(__file__).resolve().parent.parent
-REFERENCE = ROOT.parent / "shared" / "reference" / "sgan-released"
+REFERENCE = ROOT / "data" / "sgan-released"
 
 
 def make_mlp(dims):

@@ -28,7 +28,7 @@ for t in "${targets[@]}"; do
     max_len=524288
     mkdir -p "$CARGO_TARGET_DIR/seeds/model_file"
     cp "$ROOT/models/default.safetensors" "$CARGO_TARGET_DIR/seeds/model_file/neurosym.safetensors" 2>/dev/null || true
-    cp "$ROOT/../shared/reference/sgan-released/sgan-20v-20/eth_8.safetensors" \
+    cp "$ROOT/data/sgan-released/sgan-20v-20/eth_8.safetensors" \
       "$CARGO_TARGET_DIR/seeds/model_file/sgan-released.safetensors" 2>/dev/null || true
     extra=("$CARGO_TARGET_DIR/seeds/model_file")
   fi

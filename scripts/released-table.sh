@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
-# Evaluates SGAN's 20 released generators (../shared/reference/sgan-released) with neurosym-train eval:
+# Evaluates SGAN's 20 released generators (data/sgan-released) with neurosym-train eval:
 # scene protocol, best of 20, seeds 0 1 2; prints one JSON line per (variant, scene, pred_len, seed).
 # Usage: scripts/released-table.sh [path/to/neurosym-train]   (default target/release/neurosym-train)
 set -euo pipefail
 bin="${1:-target/release/neurosym-train}"
-ref=../shared/reference/sgan-released
+ref=data/sgan-released
 export RAYON_NUM_THREADS=1
 for variant in sgan-20v-20 sgan-20vp-20; do
   for scene in eth hotel univ zara1 zara2; do

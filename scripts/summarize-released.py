@@ -2,7 +2,7 @@
 """Turns the JSON lines of scripts/released-table.sh into the Markdown table of docs/results.md.
 
 The PyTorch and MODEL_ZOO columns are the published numbers of
-../shared/reference/sgan-released/README.md (SGAN's own evaluate(), 3 seeds) and SGAN's MODEL_ZOO.md.
+the staged reference notes on SGAN's released models (SGAN's own evaluate(), 3 seeds; see data/README.md) and SGAN's MODEL_ZOO.md.
 Usage: python3 scripts/summarize-released.py released.jsonl
 """
 import collections

@@ -29,7 +29,7 @@ AT="${FAULTS_AT:-4}"                  # seconds after the load starts when the f
 TIMEOUT_MS="${FAULTS_TIMEOUT_MS:-2000}"
 PHASES="${FAULTS_PHASES:-steady kill router cut model corrupt}"  # a phase may repeat
 REPORT="${FAULTS_REPORT:-${CARGO_TARGET_DIR:-$ROOT/target}/faults-report.md}"
-MODEL_FILE="${FAULTS_MODEL:-$ROOT/../shared/reference/sgan-released/sgan-20vp-20/zara1_12.safetensors}"
+MODEL_FILE="${FAULTS_MODEL:-$ROOT/data/sgan-released/sgan-20vp-20/zara1_12.safetensors}"
 TAG="${FAULTS_TAG:-$$}"
 NS_RT="nsym-$TAG-rt" NS_S1="nsym-$TAG-s1" NS_S2="nsym-$TAG-s2" NS_CL="nsym-$TAG-cl"
 

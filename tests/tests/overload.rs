@@ -1,6 +1,8 @@
 //! Backpressure: a burst over a tiny queue is answered `overloaded` for some queries and with
 //! forecasts for the rest; every query gets exactly one reply.
 
+use std::num::NonZeroUsize;
+
 use neurosym_e2e::{
     crowd_with, install_reference, sgan_pooling_file, start_server, test_config, within,
 };
@@ -11,9 +13,9 @@ async fn a_burst_over_a_tiny_queue_is_partly_refused_and_fully_answered() -> any
     let dir = tempfile::tempdir()?;
     install_reference(dir.path(), "zara1", &sgan_pooling_file())?;
     let mut cfg = test_config(dir.path());
-    cfg.workers = 1;
-    cfg.queue_capacity = 2;
-    cfg.max_batch = 1;
+    cfg.workers = NonZeroUsize::new(1).expect("not zero");
+    cfg.queue_capacity = NonZeroUsize::new(2).expect("not zero");
+    cfg.max_batch = NonZeroUsize::new(1).expect("not zero");
     let server = std::sync::Arc::new(start_server(cfg).await?);
 
     const BURST: usize = 48;

@@ -226,7 +226,7 @@ fn max_difference(a: &Forecast, b: &Forecast) -> f64 {
 async fn same_seed_gives_the_same_forecast_even_when_batched() -> TestResult {
     // One worker that waits 30 ms for company: concurrent queries share forward passes.
     let (server, _dir) = sgan_server(|c| {
-        c.workers = 1;
+        c.workers = std::num::NonZeroUsize::MIN;
         c.max_batch_wait_us = 30_000;
     })
     .await?;

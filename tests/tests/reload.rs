@@ -213,7 +213,7 @@ async fn a_model_the_trainer_writes_is_served_within_a_few_polls() -> TestResult
     let dir = tempfile::tempdir()?;
     let run_dir = tempfile::tempdir()?;
     let server = start_server(test_config(dir.path())).await?;
-    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/datasets");
+    let data = neurosym_core::dataset::data_root(None);
     let out = dir.path().join("trained.safetensors");
     let argv = "train --arch neurosym-sgan --dataset zara1 --pred-len 8 --iterations 4 --batch-size 4 \
                 --best-k 2 --max-windows 16 --final-eval none --quiet";

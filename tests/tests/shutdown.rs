@@ -1,6 +1,8 @@
 //! Graceful shutdown: every query accepted before the signal is answered with a forecast, and
 //! `run` returns cleanly.
 
+use std::num::NonZeroUsize;
+
 use neurosym_e2e::{
     crowd_with, eventually, install_reference, sgan_pooling_file, start_server, test_config, within,
 };
@@ -11,8 +13,8 @@ async fn shutdown_answers_every_accepted_query() -> anyhow::Result<()> {
     let dir = tempfile::tempdir()?;
     install_reference(dir.path(), "zara1", &sgan_pooling_file())?;
     let mut cfg = test_config(dir.path());
-    cfg.workers = 1;
-    cfg.max_batch = 1;
+    cfg.workers = NonZeroUsize::new(1).expect("not zero");
+    cfg.max_batch = NonZeroUsize::new(1).expect("not zero");
     let mut server = start_server(cfg).await?;
 
     // Heavy enough that the queue cannot drain before every query is in: 24 scenes of 128 agents

@@ -6,7 +6,7 @@
 mod support;
 
 use neurosym_proto::{Codec, Forecast};
-use support::{neurosym, start_server, zenoh_flags};
+use support::{neurosym, start_cv_server, zenoh_flags};
 
 type TestResult = anyhow::Result<()>;
 
@@ -23,7 +23,7 @@ async fn run(args: &[&str], endpoint: &str) -> anyhow::Result<std::process::Outp
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn predict_prints_forecasts_and_maps_exit_codes() -> TestResult {
-    let server = start_server().await?;
+    let server = start_cv_server().await?;
     let ep = server.endpoint.clone();
     let out = run(&["predict", "--scene", "examples/scene-crossing.json"], &ep).await?;
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
@@ -90,7 +90,7 @@ async fn predict_prints_forecasts_and_maps_exit_codes() -> TestResult {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn control_commands_print_the_replicas() -> TestResult {
-    let server = start_server().await?;
+    let server = start_cv_server().await?;
     let ep = server.endpoint.clone();
     let out = run(&["models"], &ep).await?;
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
@@ -119,7 +119,7 @@ async fn control_commands_print_the_replicas() -> TestResult {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn load_runs_a_bounded_closed_loop() -> TestResult {
-    let server = start_server().await?;
+    let server = start_cv_server().await?;
     let out = run(
         &[
             "load",

@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 
 use neurosym_client::{Client, ClientError, ClientOptions, Target};
 use neurosym_proto::{Codec, ErrorCode, ErrorReply, Snapshot, keys};
-use support::{client_for, eventually, peer_config, start_server, start_server_on, within};
+use support::{client_for, eventually, peer_config, start_cv_server, start_cv_server_on, within};
 use zenoh::Wait;
 use zenoh::liveliness::LivelinessToken;
 use zenoh::query::Query;
@@ -43,7 +43,7 @@ async fn ok_count_reaching(client: &Client, zid: &str, expected: u64) -> anyhow:
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn predict_answers_in_both_codecs() -> TestResult {
-    let server = start_server().await?;
+    let server = start_cv_server().await?;
     let scene = crossing()?;
     let bincode = client_for(&[&server.endpoint], ClientOptions::default(), 1).await?;
     let json = client_for(
@@ -70,7 +70,7 @@ async fn predict_answers_in_both_codecs() -> TestResult {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn server_errors_are_typed_and_not_retried() -> TestResult {
-    let server = start_server().await?;
+    let server = start_cv_server().await?;
     let client = client_for(&[&server.endpoint], ClientOptions::default(), 1).await?;
     let zid = client.replicas()[0].clone();
     let scene = crossing()?;
@@ -106,7 +106,7 @@ async fn server_errors_are_typed_and_not_retried() -> TestResult {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn control_queries_answer() -> TestResult {
-    let server = start_server().await?;
+    let server = start_cv_server().await?;
     let client = client_for(&[&server.endpoint], ClientOptions::default(), 1).await?;
     let zid = client.replicas()[0].clone();
     let models = within("models", client.models()).await??;
@@ -128,8 +128,8 @@ async fn control_queries_answer() -> TestResult {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn predicts_spread_over_replicas_and_skip_a_stopped_one() -> TestResult {
-    let a = start_server().await?;
-    let b = start_server().await?;
+    let a = start_cv_server().await?;
+    let b = start_cv_server().await?;
     let client = client_for(&[&a.endpoint, &b.endpoint], ClientOptions::default(), 2).await?;
     let zids = client.replicas();
     let scene = crossing()?;
@@ -147,8 +147,8 @@ async fn predicts_spread_over_replicas_and_skip_a_stopped_one() -> TestResult {
     let a_zid = {
         let before = client.replicas();
         a.stop().await?;
-        eventually("the stopped replica to be dropped", || {
-            client.replicas().len() == 1
+        eventually("the stopped replica to be dropped", || async {
+            Ok((client.replicas().len() == 1).then_some(()))
         })
         .await?;
         before
@@ -264,7 +264,7 @@ async fn two_predicts(
     mode: Fake,
     opts: ClientOptions,
 ) -> anyhow::Result<(Vec<Result<(), ClientError>>, usize, Duration)> {
-    let server = start_server().await?;
+    let server = start_cv_server().await?;
     let fake = fake_replica("fakereplica", mode).await?;
     let client = client_for(&[&server.endpoint, &fake.endpoint], opts, 2).await?;
     let scene = crossing()?;
@@ -368,7 +368,7 @@ async fn a_predict_waits_for_vanished_replicas_to_come_back() -> TestResult {
     // The only replica goes (as every token does when the router restarts), and a predict is
     // sent while none is known: it must wait for the replica to come back, not fail at once.
     let endpoint = support::free_endpoint()?;
-    let first = start_server_on(&endpoint).await?;
+    let first = start_cv_server_on(&endpoint).await?;
     let mut config = peer_config(&[], &[&endpoint])?;
     // Reconnect to the endpoint quickly once the new server listens there.
     config
@@ -384,7 +384,10 @@ async fn a_predict_waits_for_vanished_replicas_to_come_back() -> TestResult {
     let client = within("the client session to open", Client::connect(config, opts)).await??;
     assert_eq!(client.wait_for_replicas(1, support::WAIT).await, 1);
     first.stop().await?;
-    eventually("the replica to be dropped", || client.replicas().is_empty()).await?;
+    eventually("the replica to be dropped", || async {
+        Ok(client.replicas().is_empty().then_some(()))
+    })
+    .await?;
 
     let scene = crossing()?;
     let predict = {
@@ -396,7 +399,7 @@ async fn a_predict_waits_for_vanished_replicas_to_come_back() -> TestResult {
         !predict.is_finished(),
         "the predict did not wait for a replica"
     );
-    let second = start_server_on(&endpoint).await?;
+    let second = start_cv_server_on(&endpoint).await?;
     let forecast = within("the predict", predict).await???;
     assert_eq!(forecast.model.name, "cv");
     assert_eq!(client.replicas().len(), 1);
@@ -432,7 +435,7 @@ async fn a_query_that_reached_no_replica_costs_no_retry() -> TestResult {
     // The stalled replica takes the only retry (a timeout); the vanished one is then found
     // without a queryable (no reply at all), which must not end the predict: the query was
     // in flight nowhere, so it goes on to the real server.
-    let server = start_server().await?;
+    let server = start_cv_server().await?;
     let stalled = fake_replica("stalledreplica", Fake::Stalled).await?;
     let vanished = fake_replica("vanishedreplica", Fake::Vanished).await?;
     let opts = ClientOptions {

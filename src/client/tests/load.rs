@@ -12,7 +12,7 @@ use neurosym_client::load::driver::{Drive, Plan};
 use neurosym_client::load::scene::synthetic_scenes;
 use neurosym_client::load::{LoadConfig, run_load};
 use neurosym_proto::keys;
-use support::{client_for, peer_config, start_server, within};
+use support::{client_for, peer_config, start_cv_server, within};
 use zenoh::query::Query;
 
 type TestResult = anyhow::Result<()>;
@@ -37,7 +37,7 @@ fn config(drive: Drive, requests: u64, duration: Duration, warmup: Duration) -> 
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn open_loop_sends_on_schedule_and_reports_the_run() -> TestResult {
-    let server = start_server().await?;
+    let server = start_cv_server().await?;
     let client = client_for(&[&server.endpoint], ClientOptions::default(), 1).await?;
     let cfg = config(
         Drive::Open { rate: 100.0 },
@@ -68,7 +68,7 @@ async fn open_loop_sends_on_schedule_and_reports_the_run() -> TestResult {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn closed_loop_stops_at_the_request_limit() -> TestResult {
-    let server = start_server().await?;
+    let server = start_cv_server().await?;
     let client = client_for(&[&server.endpoint], ClientOptions::default(), 1).await?;
     let cfg = config(
         Drive::Closed { concurrency: 3 },

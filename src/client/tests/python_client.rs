@@ -12,7 +12,7 @@ mod support;
 use std::process::Output;
 
 use anyhow::{Context, bail};
-use support::{repo_root, run_command, start_server};
+use support::{repo_root, run_command, start_cv_server};
 
 const PYTHON: &str = "python3";
 
@@ -65,7 +65,7 @@ async fn ensure_zenoh_module() -> anyhow::Result<()> {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn python_client_gets_a_forecast_from_the_server() -> anyhow::Result<()> {
     ensure_zenoh_module().await?;
-    let server = start_server().await?;
+    let server = start_cv_server().await?;
     let script = repo_root().join("examples/python/planner_client.py");
     let script = script.to_string_lossy().into_owned();
     let connect = ["--connect", &server.endpoint, "--no-multicast-scouting"];

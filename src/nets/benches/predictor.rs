@@ -61,8 +61,9 @@ fn load(path: &Path, backend: InferenceBackend) -> Arc<dyn Predictor> {
 /// (label, predictor, FLOP config): cv, then SGAN and NeuroSyM-SGAN on both backends.
 fn predictors() -> Vec<(String, Arc<dyn Predictor>, Option<SganConfig>)> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let sgan =
-        root.join("../../../shared/reference/sgan-released/sgan-20vp-20/zara1_12.safetensors");
+    let sgan = neurosym_core::dataset::data_root(None)
+        .join(neurosym_core::dataset::SGAN_RELEASED_DIR)
+        .join("sgan-20vp-20/zara1_12.safetensors");
     let neurosym = root.join("../../models/default.safetensors");
     let mut out: Vec<(String, Arc<dyn Predictor>, Option<SganConfig>)> = vec![(
         "cv".into(),

@@ -16,18 +16,15 @@ use crate::sgan_predictor::SganPredictor;
 /// Builds a predictor from model-file bytes; `name` is what it will be served as.
 ///
 /// Accepts NeuroSyM model files (manifest in the metadata) and SGAN's released checkpoints as
-/// converted in `shared/reference/sgan-released` (metadata `args` and `variant`).
+/// converted in `data/sgan-released` (metadata `args` and `variant`).
 ///
-/// The SGAN family is served by [`FastSganPredictor`] unless the environment variable
-/// `NEUROSYM_INFERENCE=candle` selects [`SganPredictor`] (see [`InferenceBackend::from_env`]; any
-/// other value than `fast` / `candle` is refused).
+/// The SGAN family is served by [`FastSganPredictor`] (the default [`InferenceBackend`]);
+/// [`predictor_from_bytes_with`] chooses.
 pub fn predictor_from_bytes(
     name: &str,
     bytes: &[u8],
 ) -> Result<Arc<dyn Predictor>, ModelFileError> {
-    let backend =
-        InferenceBackend::from_env().map_err(|e| ModelFileError::Incompatible(e.to_string()))?;
-    predictor_from_bytes_with(name, bytes, backend)
+    predictor_from_bytes_with(name, bytes, InferenceBackend::default())
 }
 
 /// [`predictor_from_bytes`] with the SGAN family's backend chosen by the caller.

@@ -5,99 +5,21 @@
 //! scenes; the decoder runs once over all samples of all jobs (rows: job-major, then sample, then
 //! agent). Each job's noise comes from `Rng::new(seed)`, one `noise_dim` vector per sample drawn in
 //! sample order (global noise: shared by the scene's agents), so a forecast is reproducible and does
-//! not depend on what it was batched with. The NeuroSyM weights are made by [`PairWeighting`], the
-//! same code the trainer uses.
+//! not depend on what it was batched with ([`packing`], shared with the fast path). The NeuroSyM
+//! weights are made by [`PairWeighting`], the same code the trainer uses.
 
 use std::collections::HashMap;
 
 use candle_core::{DType, Device, Tensor};
 use candle_nn::VarBuilder;
-use neurosym_core::qtc::{QtcConfig, SceneLabeller};
-use neurosym_core::rng::Rng;
-use neurosym_core::track::Point;
 
-use crate::model_file::{AlphaMode, Manifest, ModelFileError, QtcSettings};
+use crate::model_file::{Manifest, ModelFileError, QtcSettings};
 use crate::predictor::{Architecture, ModelSpec, PredictJob, Prediction, Predictor, check_job};
-use crate::sgan::{Generator, Pooling, SceneIndex, SganConfig};
+use crate::sgan::{Generator, Pooling, SceneIndex, SganConfig, packing};
 use crate::{Error, Result};
 
-/// Turns observed positions into the `(P·P, obs_len)` pair weights of NeuroSyM pooling (spec §5.1).
-#[derive(Debug, Clone)]
-pub struct PairWeighting {
-    config: QtcConfig,
-    labeller: SceneLabeller,
-    mode: AlphaMode,
-    constant: f32,
-}
-
-impl PairWeighting {
-    /// Weighting for the given settings; [`AlphaMode::Constant`] needs `alpha_constant`.
-    pub fn new(settings: &QtcSettings) -> Result<Self> {
-        let labeller =
-            SceneLabeller::new(&settings.config).map_err(|e| Error::Config(e.to_string()))?;
-        let constant = match settings.alpha_mode {
-            AlphaMode::Cnd => 0.0,
-            AlphaMode::None => 1.0,
-            AlphaMode::Constant => settings
-                .alpha_constant
-                .filter(|c| c.is_finite() && *c >= 0.0)
-                .ok_or_else(|| {
-                    Error::Config("alpha_mode constant needs a finite alpha_constant >= 0".into())
-                })?,
-        };
-        Ok(Self {
-            config: settings.config,
-            labeller,
-            mode: settings.alpha_mode,
-            constant,
-        })
-    }
-
-    /// The QTC configuration behind the weights.
-    pub fn qtc(&self) -> &QtcConfig {
-        &self.config
-    }
-
-    /// How weights are made from the states.
-    pub fn mode(&self) -> AlphaMode {
-        self.mode
-    }
-
-    /// Appends the weights of one scene (`positions` time-major, `obs_len * p` points) to `out`:
-    /// row `i·P + j`, column t. `cnd`: alpha of the QTC state of step t−1 → t (0 at t = 0, 1 for
-    /// self); `constant` / `none`: self 1, others 0 at t = 0 and the constant (1 for `none`) after.
-    pub fn append(
-        &self,
-        positions: &[Point],
-        p: usize,
-        obs_len: usize,
-        out: &mut Vec<f32>,
-    ) -> Result<()> {
-        let start = out.len();
-        out.resize(start + p * p * obs_len, 0.0);
-        let w = &mut out[start..];
-        match self.mode {
-            AlphaMode::Cnd => self
-                .labeller
-                .weights_into(positions, None, p, obs_len, w)
-                .map_err(|e| Error::Input(e.to_string()))?,
-            AlphaMode::Constant | AlphaMode::None => {
-                for i in 0..p {
-                    for j in 0..p {
-                        let row = &mut w[(i * p + j) * obs_len..(i * p + j + 1) * obs_len];
-                        if i == j {
-                            row.fill(1.0);
-                        } else {
-                            row.fill(self.constant);
-                            row[0] = 0.0;
-                        }
-                    }
-                }
-            }
-        }
-        Ok(())
-    }
-}
+/// Where the trainer and older code import it from; it lives next to the pooling it feeds.
+pub use crate::sgan::PairWeighting;
 
 /// SGAN / NeuroSyM-SGAN generator ready to serve.
 #[derive(Debug)]
@@ -231,18 +153,6 @@ impl SganPredictor {
     }
 }
 
-/// Per-step displacements of a time-major scene, in f64 (0 at t = 0), as the SGAN loader makes them.
-fn displacements(positions: &[Point], p: usize, obs_len: usize) -> Vec<Point> {
-    let mut rel = vec![[0.0; 2]; positions.len()];
-    for t in 1..obs_len {
-        for a in 0..p {
-            let (prev, now) = (positions[(t - 1) * p + a], positions[t * p + a]);
-            rel[t * p + a] = [now[0] - prev[0], now[1] - prev[1]];
-        }
-    }
-    rel
-}
-
 impl Predictor for SganPredictor {
     fn spec(&self) -> &ModelSpec {
         &self.spec
@@ -258,47 +168,29 @@ impl Predictor for SganPredictor {
         let live: Vec<usize> = (0..jobs.len())
             .filter(|&i| jobs[i].scene.num_agents > 0)
             .collect();
-        let mut out: Vec<Prediction> = jobs
-            .iter()
-            .map(|j| Prediction {
-                samples: j.options.samples,
-                horizon: j.options.horizon,
-                ..Prediction::default()
-            })
-            .collect();
+        let mut out = packing::empty_predictions(jobs);
         if live.is_empty() {
             return Ok(out);
         }
         let sizes: Vec<usize> = live.iter().map(|&i| jobs[i].scene.num_agents).collect();
         let n: usize = sizes.iter().sum();
         // Time-major (obs_len, n, 2) buffers over all live scenes.
-        let mut abs = vec![0f32; obs_len * n * 2];
-        let mut rel = vec![0f32; obs_len * n * 2];
-        let mut weights = Vec::new();
-        let mut offset = 0;
-        for (&i, &p) in live.iter().zip(&sizes) {
-            let s = jobs[i].scene;
-            let r = displacements(&s.positions, p, obs_len);
-            for t in 0..obs_len {
-                for a in 0..p {
-                    let at = (t * n + offset + a) * 2;
-                    let (q, d) = (s.positions[t * p + a], r[t * p + a]);
-                    abs[at] = q[0] as f32;
-                    abs[at + 1] = q[1] as f32;
-                    rel[at] = d[0] as f32;
-                    rel[at + 1] = d[1] as f32;
-                }
-            }
-            if let Some(w) = &self.weighting {
-                w.append(&s.positions, p, obs_len, &mut weights)?;
-            }
-            offset += p;
-        }
+        let (mut abs, mut rel, mut weights) = (Vec::new(), Vec::new(), Vec::new());
+        let weighting = self.weighting.as_ref();
+        packing::pack_observations(
+            jobs,
+            &live,
+            obs_len,
+            weighting,
+            &mut abs,
+            &mut rel,
+            &mut weights,
+        )?;
         let dev = &self.device;
         let obs_traj = Tensor::from_vec(abs, (obs_len, n, 2), dev)?;
         let obs_rel = Tensor::from_vec(rel, (obs_len, n, 2), dev)?;
         let scenes = SceneIndex::from_sizes(&sizes, dev)?;
-        let weights = match &self.weighting {
+        let weights = match weighting {
             Some(_) => {
                 let rows = weights.len() / obs_len;
                 Some(Tensor::from_vec(weights, (rows, obs_len), dev)?)
@@ -310,20 +202,19 @@ impl Predictor for SganPredictor {
         let ctx = self
             .generator
             .context(&final_h, &obs_traj, &scenes, weights.as_ref())?;
-        // Decoder rows: job, sample, agent. Noise: one vector per job and sample (global mix).
+        // Decoder rows: job, sample, agent; each sample's noise vector repeated over its agents.
         let noise_dim = cfg.noise_dim;
         let mut row_agent = Vec::new();
         let mut noise = Vec::new();
+        let mut job_noise = Vec::new();
         let mut offset = 0u32;
         for (&i, &p) in live.iter().zip(&sizes) {
-            let o = jobs[i].options;
-            let mut rng = Rng::new(o.seed);
-            let mut z = vec![0f32; noise_dim];
-            for _ in 0..o.samples {
-                rng.fill_normal_f32(&mut z);
+            job_noise.clear();
+            packing::draw_noise(jobs[i].options, noise_dim, &mut job_noise);
+            for z in job_noise.chunks_exact(noise_dim) {
                 for a in 0..p as u32 {
                     row_agent.push(offset + a);
-                    noise.extend_from_slice(&z);
+                    noise.extend_from_slice(z);
                 }
             }
             offset += p as u32;
@@ -337,32 +228,17 @@ impl Predictor for SganPredictor {
         // (m, h_dec), (m, 2) -> (pred_len, m, 2)
         let pred_rel = self.generator.decode_rows(&h0, &last_rel)?;
         let pred_rel: Vec<f32> = pred_rel.flatten_all()?.to_vec1()?;
-        let pred_len = cfg.pred_len;
-        // Accumulate displacements from the last observed position, in f64.
+        // Step-major output: row `row` at step t is at (t·m + row)·2.
+        let rel_at = |row: usize, t: usize| {
+            let at = (t * m + row) * 2;
+            [pred_rel[at], pred_rel[at + 1]]
+        };
         let mut row = 0;
-        for (&i, &p) in live.iter().zip(&sizes) {
-            let (s, o) = (jobs[i].scene, jobs[i].options);
-            let mut positions = vec![[0.0; 2]; o.samples * o.horizon * p];
-            for k in 0..o.samples {
-                for a in 0..p {
-                    let mut pos = s.positions[(obs_len - 1) * p + a];
-                    for t in 0..o.horizon.min(pred_len) {
-                        let at = (t * m + row) * 2;
-                        pos = [
-                            pos[0] + pred_rel[at] as f64,
-                            pos[1] + pred_rel[at + 1] as f64,
-                        ];
-                        positions[(k * o.horizon + t) * p + a] = pos;
-                    }
-                    row += 1;
-                }
-            }
-            out[i] = Prediction {
-                samples: o.samples,
-                horizon: o.horizon,
-                num_agents: p,
-                positions,
-            };
+        for &i in &live {
+            let (prediction, next) =
+                packing::accumulate(jobs[i].scene, jobs[i].options, cfg.pred_len, row, rel_at);
+            out[i] = prediction;
+            row = next;
         }
         Ok(out)
     }

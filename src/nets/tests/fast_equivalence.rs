@@ -29,7 +29,7 @@ use neurosym_nets::sgan_predictor::SganPredictor;
 const TOL: f64 = 1e-5;
 
 fn reference_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/reference/sgan-released")
+    neurosym_core::dataset::data_root(None).join(neurosym_core::dataset::SGAN_RELEASED_DIR)
 }
 
 fn load_tensors(bytes: &[u8]) -> TestResult<HashMap<String, Tensor>> {
@@ -397,14 +397,13 @@ fn all_architectures_fast_equals_candle() -> TestResult {
     Ok(())
 }
 
-/// The trained default model of the repository (NeuroSyM-SGAN with QTC CND weights), if present.
+/// The trained default model the repository ships (NeuroSyM-SGAN with QTC CND weights); a
+/// missing file fails the test (the server would serve `cv` instead of it).
 #[test]
 fn trained_default_model_fast_equals_candle() -> TestResult {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/default.safetensors");
-    let Ok(bytes) = std::fs::read(&path) else {
-        println!("{} not found; skipped", path.display());
-        return Ok(());
-    };
+    let bytes = std::fs::read(&path)
+        .map_err(|e| format!("the shipped default model {}: {e}", path.display()))?;
     let (fast, candle) = both(&bytes)?;
     compare_on_random_scenes(
         fast.spec().architecture.name(),
@@ -543,9 +542,7 @@ fn loader_default_is_fast() -> TestResult {
         f, c,
         "fast and candle are bit-identical; cannot tell them apart"
     );
-    if std::env::var_os(InferenceBackend::ENV).is_none() {
-        let default = neurosym_nets::loader::predictor_from_bytes("m", &bytes)?;
-        assert_eq!(default.predict(&scene, options)?, f);
-    }
+    let default = neurosym_nets::loader::predictor_from_bytes("m", &bytes)?;
+    assert_eq!(default.predict(&scene, options)?, f);
     Ok(())
 }

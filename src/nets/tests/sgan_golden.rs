@@ -1,11 +1,11 @@
 //! Golden-vector tests: the released SGAN generators, run by this crate, against the tensors captured from
-//! the original PyTorch code (`shared/reference/sgan-released/golden/`).
+//! the original PyTorch code (`data/sgan-released/golden/`).
 //!
 //! Run with `--nocapture` to see the measured max abs diff of every tensor.
 
 use std::collections::HashMap;
 use std::error::Error;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use candle_core::{DType, Device, Tensor};
 use candle_nn::VarBuilder;
@@ -21,7 +21,7 @@ const GOLDEN_FILES: [&str; 3] = [
 ];
 
 fn reference_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/reference/sgan-released")
+    neurosym_core::dataset::data_root(None).join(neurosym_core::dataset::SGAN_RELEASED_DIR)
 }
 
 /// One golden file: its tensors, the generator built from the weights it names, and its config.

@@ -4,9 +4,11 @@
 //! Precedence, lowest first: built-in defaults, the TOML file (`--serve-config`), environment
 //! variables, flags. `deploy/server.example.toml` lists every key with its default.
 
+use std::num::NonZeroUsize;
 use std::path::{Path, PathBuf};
 
 use neurosym_core::resample::{ResamplePolicy, ShortHistory};
+use neurosym_nets::fast::InferenceBackend;
 use serde::{Deserialize, Serialize};
 
 /// The service configuration. Every field has a default, so an empty TOML file is valid.
@@ -20,15 +22,18 @@ pub struct ServeConfig {
     /// Model that the `default` key serves when its file (`<default_model>.safetensors`) is
     /// loaded; otherwise `default` serves `cv`.
     pub default_model: String,
-    /// Inference worker threads (each runs one batch at a time).
-    pub workers: usize,
+    /// Inference worker threads (each runs one batch at a time); 0 does not parse.
+    pub workers: NonZeroUsize,
+    /// Which implementation serves the SGAN family: `fast` (the dedicated CPU path) or `candle`
+    /// (the reference forward); other model kinds have one implementation.
+    pub inference: InferenceBackend,
     /// Pin worker `i` to the `i`-th core the process may run on (modulo their number), so
     /// the workers neither migrate nor pile onto one core (Linux; elsewhere ignored).
     pub pin_workers: bool,
     /// Requests that may wait for a worker; past it, requests are answered `overloaded`.
-    pub queue_capacity: usize,
+    pub queue_capacity: NonZeroUsize,
     /// Most requests run in one forward pass.
-    pub max_batch: usize,
+    pub max_batch: NonZeroUsize,
     /// How long a worker waits for more requests of the same model before running a batch
     /// that is not full, microseconds. 0: batch only what is already queued.
     pub max_batch_wait_us: u64,
@@ -48,10 +53,11 @@ impl Default for ServeConfig {
             models_dir: PathBuf::from("models"),
             poll_interval_ms: 1000,
             default_model: "default".into(),
-            workers: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            workers: std::thread::available_parallelism().unwrap_or(NonZeroUsize::MIN),
+            inference: InferenceBackend::default(),
             pin_workers: false,
-            queue_capacity: 256,
-            max_batch: 32,
+            queue_capacity: NonZeroUsize::new(256).expect("256 is not zero"),
+            max_batch: NonZeroUsize::new(32).expect("32 is not zero"),
             max_batch_wait_us: 0,
             default_samples: 20,
             limits: Limits::default(),
@@ -237,24 +243,6 @@ impl ServeConfig {
             "must be a model name (one key chunk without / * $ ? #)",
         )?;
         check(
-            self.workers >= 1,
-            "workers",
-            self.workers,
-            "must be at least 1",
-        )?;
-        check(
-            self.queue_capacity >= 1,
-            "queue_capacity",
-            self.queue_capacity,
-            "must be at least 1",
-        )?;
-        check(
-            self.max_batch >= 1,
-            "max_batch",
-            self.max_batch,
-            "must be at least 1",
-        )?;
-        check(
             self.default_samples >= 1,
             "default_samples",
             self.default_samples,
@@ -347,7 +335,7 @@ mod tests {
         let cfg: ServeConfig = toml::from_str(
             "workers = 3\n[limits]\nmax_agents = 10\n[resample]\nshort_history = \"replicate\"\n",
         )?;
-        assert_eq!((cfg.workers, cfg.limits.max_agents), (3, 10));
+        assert_eq!((cfg.workers.get(), cfg.limits.max_agents), (3, 10));
         assert_eq!(cfg.limits.max_samples, Limits::default().max_samples);
         assert_eq!(cfg.resample.short_history, ShortHistory::Replicate);
         cfg.validate()?;
@@ -357,11 +345,8 @@ mod tests {
     #[test]
     fn unknown_keys_and_bad_values_are_refused() {
         assert!(toml::from_str::<ServeConfig>("wokers = 3").is_err());
-        let cfg = ServeConfig {
-            queue_capacity: 0,
-            ..ServeConfig::default()
-        };
-        let err = cfg.validate().expect_err("zero capacity");
+        // Counts that must be at least 1 are `NonZeroUsize`: 0 does not parse.
+        let err = toml::from_str::<ServeConfig>("queue_capacity = 0").expect_err("zero capacity");
         assert!(err.to_string().contains("queue_capacity"), "{err}");
     }
 

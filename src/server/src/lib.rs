@@ -9,23 +9,27 @@
 //!
 //! # Layout
 //!
-//! - [`config`]: [`ServeConfig`], every setting, from a TOML file.
-//! - [`serve_args`]: [`ServeArgs`], the flags / `NEUROSYM_*` variables that override it.
-//! - [`zenoh_args`]: [`ZenohArgs`], zenoh's example flags, into a `zenoh::Config` (defined once, in
+//! The modules are private; the API is [`run`], its [`ServeConfig`] (with [`ServeArgs`], the
+//! flags that override it, and [`ZenohArgs`]) and [`shutdown_signal`].
+//!
+//! - `config`: [`ServeConfig`], every setting, from a TOML file.
+//! - `serve_args`: [`ServeArgs`], the flags / `NEUROSYM_*` variables that override it.
+//! - [`ZenohArgs`]: zenoh's example flags, into a `zenoh::Config` (defined once, in
 //!   `neurosym-proto` behind its `zenoh` feature, and re-exported here).
-//! - [`service`]: [`run`]: session, queryables, liveliness token, orderly shutdown.
-//! - [`queue`]: [`BatchQueue`], bounded, non-blocking push, batch takes.
-//! - [`worker`]: inference threads: batch per model, one forward, reply.
-//! - [`prepare`]: snapshot → model input (decode, validate, resample, warnings).
-//! - [`forecast`]: model output → [`Forecast`](neurosym_proto::Forecast).
-//! - [`interaction`]: the pairwise QTC block of `include_interactions`.
-//! - [`reply`]: [`Responder`](reply::Responder) (exactly one reply per query) and the one
-//!   mapping from [`ServeError`] to an `ErrorReply`.
-//! - [`error`]: [`ServeError`], every failure as a typed variant.
-//! - [`registry`]: [`ModelRegistry`], the served models behind an `ArcSwap`.
-//! - [`watcher`]: [`Watcher`], the models-folder poller (hot reload).
-//! - [`stats`]: [`ServerStats`], counters and HDR latency histograms.
-//! - [`shutdown`]: [`shutdown_signal`] and the [`Shutdown`](shutdown::Shutdown) listener.
+//! - `service`: [`run`]: session, queryables, liveliness token, orderly shutdown.
+//! - `queue`: `BatchQueue`, bounded, non-blocking push, batch takes.
+//! - `worker`: inference threads: batch per model, one forward, an answer per request (no
+//!   transport: a queued request is a `worker::Request`).
+//! - `prepare`: snapshot → model input (decode, validate, resample, warnings).
+//! - `forecast`: model output → [`Forecast`](neurosym_proto::Forecast).
+//! - `interaction`: the pairwise QTC block of `include_interactions`.
+//! - `reply`: `Responder`, a zenoh query as a worker request (exactly one reply per query), and
+//!   the one mapping from `ServeError` to an `ErrorReply`.
+//! - `error`: `ServeError`, every failure as a typed variant.
+//! - `registry`: `ModelRegistry`, the served models behind an `ArcSwap`.
+//! - `watcher`: `Watcher`, the models-folder poller (hot reload).
+//! - `stats`: `ServerStats`, counters and HDR latency histograms.
+//! - `shutdown`: [`shutdown_signal`] and the `Shutdown` listener.
 //!
 //! # Threads
 //!
@@ -35,29 +39,23 @@
 //! (`RAYON_NUM_THREADS=1`, set by the binary unless already set), parallelism coming from the
 //! workers: the models' matrices are too small for intra-op threads to pay off.
 
-pub mod config;
-pub mod error;
-pub mod forecast;
-pub mod interaction;
-pub mod prepare;
-pub mod queue;
-pub mod registry;
-pub mod reply;
-pub mod serve_args;
-pub mod service;
-pub mod shutdown;
-pub mod stats;
-pub mod watcher;
-pub mod worker;
-pub use neurosym_proto::zenoh_args;
+mod config;
+mod error;
+mod forecast;
+mod interaction;
+mod prepare;
+mod queue;
+mod registry;
+mod reply;
+mod serve_args;
+mod service;
+mod shutdown;
+mod stats;
+mod watcher;
+mod worker;
 
 pub use config::{ConfigError, CvConfig, Limits, ResampleConfig, ServeConfig};
-pub use error::ServeError;
-pub use queue::BatchQueue;
-pub use registry::ModelRegistry;
+pub use neurosym_proto::zenoh_args::{ZenohArgs, ZenohConfigError, ZenohMode};
 pub use serve_args::ServeArgs;
 pub use service::run;
 pub use shutdown::shutdown_signal;
-pub use stats::{ReloadCounts, ServerStats, StatsReply};
-pub use watcher::Watcher;
-pub use zenoh_args::{ZenohArgs, ZenohConfigError, ZenohMode};

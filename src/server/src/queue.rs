@@ -63,11 +63,6 @@ impl<T> BatchQueue<T> {
         self.lock().items.len()
     }
 
-    /// Whether no item is waiting.
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-
     /// Queues `item` unless the queue is full or closed; never blocks.
     pub fn try_push(&self, item: T) -> Result<(), PushError<T>> {
         let mut state = self.lock();

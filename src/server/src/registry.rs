@@ -130,11 +130,6 @@ impl Catalog {
         self.models.len()
     }
 
-    /// Whether no model is loaded (never true: `cv` is always there).
-    pub fn is_empty(&self) -> bool {
-        self.models.is_empty()
-    }
-
     /// Whether a file is currently rejected.
     pub fn has_rejections(&self) -> bool {
         !self.rejected.is_empty()

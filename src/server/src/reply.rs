@@ -1,10 +1,12 @@
 //! Answering a predict query exactly once: [`Responder`] owns the zenoh `Query` until it has
 //! replied, and [`error_reply`] is the one mapping from [`ServeError`] to a wire `ErrorReply`.
 //!
-//! A `Responder` that is dropped without replying (a bug, or a panic unwinding through a worker)
-//! answers `internal` from its `Drop`, so no query is ever left without a reply. Replying drops
-//! the `Query`, which tells zenoh the query is complete.
+//! A `Responder` is the transport side of a queued request: it gives the workers the payload and
+//! takes their answer ([`Request`]), then sends it. One that is dropped without replying (a bug,
+//! or a panic unwinding through a worker) answers `internal` from its `Drop`, so no query is ever
+//! left without a reply. Replying drops the `Query`, which tells zenoh the query is complete.
 
+use std::borrow::Cow;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -15,6 +17,7 @@ use zenoh::query::Query;
 
 use crate::error::ServeError;
 use crate::stats::{ServerStats, micros};
+use crate::worker::Request;
 
 /// The wire code of a failure.
 pub fn error_code(err: &ServeError) -> ErrorCode {
@@ -80,32 +83,8 @@ impl Responder {
         }
     }
 
-    /// The query's payload (empty if it has none). Borrowed when zenoh holds it contiguously.
-    pub fn payload(&self) -> std::borrow::Cow<'_, [u8]> {
-        self.query
-            .as_ref()
-            .and_then(Query::payload)
-            .map(|p| p.to_bytes())
-            .unwrap_or(std::borrow::Cow::Borrowed(&[]))
-    }
-
-    /// The reply codec.
-    pub fn codec(&self) -> Codec {
-        self.codec
-    }
-
-    /// When the query arrived.
-    pub fn arrived(&self) -> Instant {
-        self.arrived
-    }
-
-    /// Sets the request id echoed in an error reply (known once the snapshot is decoded).
-    pub fn set_request_id(&mut self, request_id: &str) {
-        request_id.clone_into(&mut self.request_id);
-    }
-
     /// Replies with `forecast`, filling in `timings.total_us`; `queue_us` is recorded in stats.
-    pub fn send_forecast(mut self, mut forecast: Forecast) {
+    fn send_forecast(mut self, mut forecast: Forecast) {
         let Some(query) = self.query.take() else {
             return;
         };
@@ -141,6 +120,34 @@ impl Responder {
                 &error_reply(err, &self.request_id),
                 &self.stats,
             );
+        }
+    }
+}
+
+impl Request for Responder {
+    /// The query's payload (empty if it has none). Borrowed when zenoh holds it contiguously.
+    fn payload(&self) -> Cow<'_, [u8]> {
+        self.query
+            .as_ref()
+            .and_then(Query::payload)
+            .map(|p| p.to_bytes())
+            .unwrap_or(Cow::Borrowed(&[]))
+    }
+
+    fn codec(&self) -> Codec {
+        self.codec
+    }
+
+    fn arrived(&self) -> Instant {
+        self.arrived
+    }
+
+    /// Sends the worker's answer: the forecast, or the error reply echoing `request_id`.
+    fn answer(mut self, request_id: &str, result: Result<Forecast, ServeError>) {
+        request_id.clone_into(&mut self.request_id);
+        match result {
+            Ok(forecast) => self.send_forecast(forecast),
+            Err(err) => self.send_error(&err),
         }
     }
 }

@@ -3,9 +3,11 @@
 //!
 //! Every flag is optional; its help text states the default and the trade-off.
 
+use std::num::NonZeroUsize;
 use std::path::PathBuf;
 
 use neurosym_core::resample::ShortHistory;
+use neurosym_nets::fast::InferenceBackend;
 
 use crate::config::{ConfigError, ServeConfig};
 
@@ -34,7 +36,12 @@ pub struct ServeArgs {
     /// single-threaded, so more than the number of cores only adds contention
     /// [default: available cores].
     #[arg(long, env = "NEUROSYM_WORKERS", value_name = "N")]
-    pub workers: Option<usize>,
+    pub workers: Option<NonZeroUsize>,
+    /// Implementation of the SGAN family's forward: fast (dedicated f32 CPU kernels, several
+    /// times faster) or candle (the reference; positions differ from fast by ~1e-5 m)
+    /// [default: fast].
+    #[arg(long, env = "NEUROSYM_INFERENCE", value_name = "BACKEND", value_enum)]
+    pub inference: Option<InferenceBackend>,
     /// Pin inference worker i to the i-th allowed core (modulo their number), so workers
     /// neither migrate nor share a core while another idles; Linux only [default: false].
     #[arg(long, env = "NEUROSYM_PIN_WORKERS", value_name = "BOOL", action = clap::ArgAction::Set)]
@@ -42,11 +49,11 @@ pub struct ServeArgs {
     /// Requests that may wait for a worker. Larger absorbs bursts but lets latency grow under
     /// overload; past it requests get `overloaded` at once [default: 256].
     #[arg(long, env = "NEUROSYM_QUEUE_CAPACITY", value_name = "N")]
-    pub queue_capacity: Option<usize>,
+    pub queue_capacity: Option<NonZeroUsize>,
     /// Most requests run in one forward pass. Larger raises throughput under load and the
     /// latency of each request in a big batch [default: 32].
     #[arg(long, env = "NEUROSYM_MAX_BATCH", value_name = "N")]
-    pub max_batch: Option<usize>,
+    pub max_batch: Option<NonZeroUsize>,
     /// How long a worker waits for more requests of the same model before running a partial
     /// batch, µs. 0 batches only what is already queued (no added latency when idle); up to
     /// ~1000 trades that latency for fuller batches under load [default: 0].
@@ -132,6 +139,7 @@ impl ServeArgs {
         set(&mut cfg.limits.max_agents, &self.max_agents);
         set(&mut cfg.limits.max_history_points, &self.max_history_points);
         set(&mut cfg.limits.max_static_objects, &self.max_static_objects);
+        set(&mut cfg.inference, &self.inference);
         set(&mut cfg.limits.max_samples, &self.max_samples);
         set(&mut cfg.limits.max_horizon_steps, &self.max_horizon_steps);
         set(&mut cfg.resample.max_staleness, &self.max_staleness);
@@ -148,14 +156,18 @@ mod tests {
     fn flags_override_the_file_and_keep_the_rest() -> Result<(), Box<dyn std::error::Error>> {
         let mut cfg: ServeConfig = toml::from_str("workers = 3\n[limits]\nmax_agents = 10\n")?;
         let args = ServeArgs {
-            workers: Some(1),
+            workers: NonZeroUsize::new(1),
             max_samples: Some(5),
             default_samples: Some(5),
             ..ServeArgs::default()
         };
         args.apply(&mut cfg);
         assert_eq!(
-            (cfg.workers, cfg.limits.max_samples, cfg.limits.max_agents),
+            (
+                cfg.workers.get(),
+                cfg.limits.max_samples,
+                cfg.limits.max_agents
+            ),
             (1, 5, 10)
         );
         cfg.validate()?;

@@ -73,7 +73,7 @@ pub async fn run(
 /// State shared by the queryable callbacks.
 #[derive(Debug)]
 struct Service {
-    ctx: Arc<WorkerContext>,
+    ctx: Arc<WorkerContext<Responder>>,
     zid: String,
     draining: AtomicBool,
 }
@@ -87,14 +87,19 @@ async fn serve(
     let stats = Arc::new(ServerStats::new());
     let registry = Arc::new(ModelRegistry::new(&cfg).context("cannot build the cv model")?);
     // The first scan runs before anything is declared, so the first query sees the models.
-    let mut watcher = Watcher::new(cfg.models_dir.clone(), registry.clone(), stats.clone());
+    let mut watcher = Watcher::new(
+        cfg.models_dir.clone(),
+        cfg.inference,
+        registry.clone(),
+        stats.clone(),
+    );
     let watcher = tokio::task::spawn_blocking(move || {
         watcher.poll();
         watcher
     })
     .await
     .context("the first scan of the models folder panicked")?;
-    let queue = Arc::new(BatchQueue::new(cfg.queue_capacity));
+    let queue = Arc::new(BatchQueue::new(cfg.queue_capacity.get()));
     let ctx = Arc::new(WorkerContext {
         cfg: cfg.clone(),
         queue,
@@ -132,7 +137,7 @@ async fn serve(
         %zid,
         models = %catalog.names(),
         default = %catalog.default_target(),
-        workers = cfg.workers,
+        workers = cfg.workers.get(),
         "serving on {} and {}",
         keys::PREDICT_ANY,
         keys::replica_predict_any(&zid)
@@ -271,14 +276,18 @@ impl Service {
             });
         }
         drop(catalog);
-        match ctx.queue.try_push(Job { responder, model }) {
+        let job = Job {
+            request: responder,
+            model,
+        };
+        match ctx.queue.try_push(job) {
             Ok(()) => {}
             Err(PushError::Full(job)) => {
-                job.responder.send_error(&ServeError::Overloaded {
+                job.request.send_error(&ServeError::Overloaded {
                     capacity: ctx.queue.capacity(),
                 });
             }
-            Err(PushError::Closed(job)) => job.responder.send_error(&ServeError::ShuttingDown),
+            Err(PushError::Closed(job)) => job.request.send_error(&ServeError::ShuttingDown),
         }
     }
 
@@ -312,7 +321,7 @@ impl Service {
             models: to_u32(catalog.len()),
             queue_depth: to_u32(depth),
             queue_capacity: to_u32(capacity),
-            workers: to_u32(ctx.cfg.workers),
+            workers: to_u32(ctx.cfg.workers.get()),
         };
         reply_json(&query, keys::HEALTH, &health);
     }

@@ -52,11 +52,6 @@ impl Shutdown {
         }
     }
 
-    /// Whether the notice has been received.
-    pub fn is_shutdown(&self) -> bool {
-        self.is_shutdown
-    }
-
     /// Waits for the notice (returns at once if it was already received).
     pub async fn recv(&mut self) {
         if self.is_shutdown {

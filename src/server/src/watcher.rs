@@ -13,7 +13,8 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::SystemTime;
 
-use neurosym_nets::loader::predictor_from_bytes;
+use neurosym_nets::fast::InferenceBackend;
+use neurosym_nets::loader::predictor_from_bytes_with;
 use neurosym_nets::model_file::{MANIFEST_KEY, read_metadata};
 use tracing::{debug, info, warn};
 
@@ -70,6 +71,7 @@ pub struct PollReport {
 #[derive(Debug)]
 pub struct Watcher {
     dir: PathBuf,
+    backend: InferenceBackend,
     registry: Arc<ModelRegistry>,
     stats: Arc<ServerStats>,
     seen: HashMap<PathBuf, Seen>,
@@ -77,10 +79,16 @@ pub struct Watcher {
 }
 
 impl Watcher {
-    /// A watcher of `dir` feeding `registry`.
-    pub fn new(dir: PathBuf, registry: Arc<ModelRegistry>, stats: Arc<ServerStats>) -> Self {
+    /// A watcher of `dir` feeding `registry`, loading the SGAN family on `backend`.
+    pub fn new(
+        dir: PathBuf,
+        backend: InferenceBackend,
+        registry: Arc<ModelRegistry>,
+        stats: Arc<ServerStats>,
+    ) -> Self {
         Self {
             dir,
+            backend,
             registry,
             stats,
             seen: HashMap::new(),
@@ -222,7 +230,8 @@ impl Watcher {
             return Err(reason);
         }
         let bytes = std::fs::read(path).map_err(|e| format!("cannot read the file: {e}"))?;
-        let predictor = predictor_from_bytes(name, &bytes).map_err(|e| e.to_string())?;
+        let predictor =
+            predictor_from_bytes_with(name, &bytes, self.backend).map_err(|e| e.to_string())?;
         ServedModel::new(predictor, Some(path.to_path_buf()), manifest_json(&bytes))
             .map_err(|e| format!("invalid QTC settings: {e}"))
     }

@@ -1,21 +1,26 @@
 //! Inference workers: dedicated OS threads (never tokio tasks) that take batches from the
-//! queue, run one forward per batch, and reply to every query in it.
+//! queue, run one forward per batch, and hand each request its answer.
 //!
 //! Per batch, a worker loads the registry once and keeps that snapshot for the whole batch: the
 //! batch is the oldest queued request plus every queued request that resolves to the same model
 //! in that snapshot (up to `max_batch`). Each request is decoded, validated and prepared on the
-//! worker; the ones that fail are answered at once, the rest share one `predict_batch`. If the
+//! worker; the ones that fail get their error at once, the rest share one `predict_batch`. If the
 //! batch forward fails, each request is retried alone so one bad scene cannot fail the others.
-//! A panic is caught per batch: the worker lives on and the batch's unanswered queries get
-//! `internal` from their `Responder`s.
+//!
+//! The worker knows no transport: a queued [`Job`] carries a [`Request`], which gives the bytes
+//! and takes the answer, a `Result<Forecast, ServeError>` ([`Request::answer`]). For a zenoh query
+//! that is [`Responder`](crate::reply::Responder), which sends it; the tests here use a channel.
+//! A panic is caught per batch: the worker lives on, and a `Responder` dropped unanswered by the
+//! unwinding answers `internal` itself.
 
+use std::borrow::Cow;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::Instant;
 
 use neurosym_nets::predictor::{PredictJob, Prediction};
-use neurosym_proto::{Snapshot, Timings};
+use neurosym_proto::{Codec, Forecast, Snapshot, Timings};
 use tracing::{debug, error, warn};
 
 use crate::config::ServeConfig;
@@ -24,25 +29,37 @@ use crate::forecast::forecast;
 use crate::prepare::{PreparedRequest, decode, prepare, validate};
 use crate::queue::BatchQueue;
 use crate::registry::{ModelRegistry, ServedModel};
-use crate::reply::Responder;
 use crate::stats::{ServerStats, micros};
 
-/// One accepted predict query.
+/// A queued predict request as the worker sees it, whatever transport brought it.
+pub trait Request: Send + 'static {
+    /// The encoded snapshot.
+    fn payload(&self) -> Cow<'_, [u8]>;
+    /// The codec of the payload (and of the answer).
+    fn codec(&self) -> Codec;
+    /// When the request arrived (its queue time is measured from here).
+    fn arrived(&self) -> Instant;
+    /// Takes the request's one answer; `request_id` is the snapshot's (`""` when it did not
+    /// decode), for error replies.
+    fn answer(self, request_id: &str, result: Result<Forecast, ServeError>);
+}
+
+/// One accepted predict request.
 #[derive(Debug)]
-pub struct Job {
-    /// Answers the query.
-    pub responder: Responder,
+pub struct Job<R> {
+    /// The request, which takes the answer.
+    pub request: R,
     /// The model name in the query's key (a name or `default`), resolved per batch.
     pub model: String,
 }
 
 /// What every worker shares.
 #[derive(Debug)]
-pub struct WorkerContext {
+pub struct WorkerContext<R> {
     /// The service configuration.
     pub cfg: Arc<ServeConfig>,
     /// The job queue.
-    pub queue: Arc<BatchQueue<Job>>,
+    pub queue: Arc<BatchQueue<Job<R>>>,
     /// The served models.
     pub registry: Arc<ModelRegistry>,
     /// Counters.
@@ -57,14 +74,15 @@ pub struct WorkerPool {
 
 impl WorkerPool {
     /// Starts `ctx.cfg.workers` threads named `neurosym-worker-<i>`.
-    pub fn spawn(ctx: Arc<WorkerContext>) -> std::io::Result<Self> {
-        let mut handles = Vec::with_capacity(ctx.cfg.workers);
+    pub fn spawn<R: Request>(ctx: Arc<WorkerContext<R>>) -> std::io::Result<Self> {
+        let workers = ctx.cfg.workers.get();
+        let mut handles = Vec::with_capacity(workers);
         let cores = if ctx.cfg.pin_workers {
             affinity::allowed_cores()
         } else {
             Vec::new()
         };
-        for i in 0..ctx.cfg.workers {
+        for i in 0..workers {
             let thread_ctx = ctx.clone();
             let core = (!cores.is_empty()).then(|| cores[i % cores.len()]);
             let spawned = std::thread::Builder::new()
@@ -101,7 +119,7 @@ impl WorkerPool {
     }
 }
 
-fn work(ctx: &WorkerContext) {
+fn work<R: Request>(ctx: &WorkerContext<R>) {
     while let Some(first) = ctx.queue.pop() {
         let catalog = ctx.registry.snapshot();
         let model = catalog.resolve(&first.model).cloned();
@@ -109,7 +127,7 @@ fn work(ctx: &WorkerContext) {
         if let Some(model) = &model {
             ctx.queue.take_matching(
                 &mut batch,
-                ctx.cfg.max_batch,
+                ctx.cfg.max_batch.get(),
                 ctx.cfg.max_batch_wait(),
                 |job| {
                     catalog
@@ -120,14 +138,14 @@ fn work(ctx: &WorkerContext) {
         }
         let dequeued = Instant::now();
         let outcome = catch_unwind(AssertUnwindSafe(|| match model {
-            Some(model) => run_batch(ctx, &model, batch, dequeued),
+            Some(model) => run_batch(&ctx.cfg, &ctx.stats, &model, batch, dequeued),
             None => {
                 for job in batch {
                     let err = ServeError::UnknownModel {
-                        name: job.model.clone(),
+                        name: job.model,
                         available: catalog.names(),
                     };
-                    job.responder.send_error(&err);
+                    job.request.answer("", Err(err));
                 }
             }
         }));
@@ -138,39 +156,70 @@ fn work(ctx: &WorkerContext) {
 }
 
 /// A request that is ready for the forward.
-struct Ready {
-    responder: Responder,
+struct Ready<R> {
+    request: R,
     snapshot: Snapshot,
     prepared: PreparedRequest,
     queue_us: u64,
 }
 
+impl<R: Request> Ready<R> {
+    /// Builds the forecast of `prediction` and hands it (or the error) to the request.
+    fn answer(self, prediction: &Prediction, model: &ServedModel, timings: Timings) {
+        let Ready {
+            request,
+            snapshot,
+            prepared,
+            ..
+        } = self;
+        let result = forecast(
+            &snapshot,
+            prepared,
+            prediction,
+            model.predictor.spec(),
+            timings,
+        );
+        if let Err(err) = &result {
+            error!(model = %model.name(), cause = %err, "cannot build the forecast");
+        }
+        request.answer(&snapshot.request_id, result);
+    }
+}
+
 fn decode_and_prepare(
-    ctx: &WorkerContext,
+    cfg: &ServeConfig,
     model: &ServedModel,
-    responder: &mut Responder,
-) -> Result<(Snapshot, PreparedRequest), ServeError> {
-    let snapshot = decode(responder.codec(), &responder.payload(), &ctx.cfg.limits)?;
-    responder.set_request_id(&snapshot.request_id);
-    validate(&snapshot, &ctx.cfg.limits)?;
-    let prepared = prepare(&snapshot, model, &ctx.cfg)?;
-    Ok((snapshot, prepared))
+    payload: &[u8],
+    codec: Codec,
+) -> Result<(Snapshot, PreparedRequest), (String, ServeError)> {
+    let snapshot = decode(codec, payload, &cfg.limits).map_err(|e| (String::new(), e))?;
+    let checked = validate(&snapshot, &cfg.limits).and_then(|()| prepare(&snapshot, model, cfg));
+    match checked {
+        Ok(prepared) => Ok((snapshot, prepared)),
+        Err(e) => Err((snapshot.request_id, e)),
+    }
 }
 
 #[tracing::instrument(level = "debug", skip_all, fields(model = %model.name(), size = batch.len()))]
-fn run_batch(ctx: &WorkerContext, model: &ServedModel, batch: Vec<Job>, dequeued: Instant) {
+fn run_batch<R: Request>(
+    cfg: &ServeConfig,
+    stats: &ServerStats,
+    model: &ServedModel,
+    batch: Vec<Job<R>>,
+    dequeued: Instant,
+) {
     let mut ready = Vec::with_capacity(batch.len());
-    for job in batch {
-        let mut responder = job.responder;
-        let queue_us = micros(dequeued.saturating_duration_since(responder.arrived()));
-        match decode_and_prepare(ctx, model, &mut responder) {
+    for Job { request, .. } in batch {
+        let queue_us = micros(dequeued.saturating_duration_since(request.arrived()));
+        let prepared = decode_and_prepare(cfg, model, &request.payload(), request.codec());
+        match prepared {
             Ok((snapshot, prepared)) => ready.push(Ready {
-                responder,
+                request,
                 snapshot,
                 prepared,
                 queue_us,
             }),
-            Err(err) => responder.send_error(&err),
+            Err((request_id, err)) => request.answer(&request_id, Err(err)),
         }
     }
     if ready.is_empty() {
@@ -184,7 +233,7 @@ fn run_batch(ctx: &WorkerContext, model: &ServedModel, batch: Vec<Job>, dequeued
     drop(jobs);
     match result {
         Ok(predictions) if predictions.len() == ready.len() => {
-            ctx.stats.record_batch(ready.len(), inference_us);
+            stats.record_batch(ready.len(), inference_us);
             let batch_size = u32::try_from(ready.len()).unwrap_or(u32::MAX);
             for (r, prediction) in ready.into_iter().zip(predictions) {
                 let timings = Timings {
@@ -193,7 +242,7 @@ fn run_batch(ctx: &WorkerContext, model: &ServedModel, batch: Vec<Job>, dequeued
                     total_us: 0,
                     batch_size,
                 };
-                reply(r, &prediction, model, timings);
+                r.answer(&prediction, model, timings);
             }
         }
         result => {
@@ -210,14 +259,14 @@ fn run_batch(ctx: &WorkerContext, model: &ServedModel, batch: Vec<Job>, dequeued
                 let inference_us = micros(started.elapsed());
                 match one {
                     Ok(prediction) => {
-                        ctx.stats.record_batch(1, inference_us);
+                        stats.record_batch(1, inference_us);
                         let timings = Timings {
                             queue_us: r.queue_us,
                             inference_us,
                             total_us: 0,
                             batch_size: 1,
                         };
-                        reply(r, &prediction, model, timings);
+                        r.answer(&prediction, model, timings);
                     }
                     Err(source) => {
                         let err = ServeError::Inference {
@@ -226,7 +275,7 @@ fn run_batch(ctx: &WorkerContext, model: &ServedModel, batch: Vec<Job>, dequeued
                             source: Box::new(source),
                         };
                         error!(model = %spec.name, version = %spec.version, cause = %err, "forward failed");
-                        r.responder.send_error(&err);
+                        r.request.answer(&r.snapshot.request_id, Err(err));
                     }
                 }
             }
@@ -234,25 +283,250 @@ fn run_batch(ctx: &WorkerContext, model: &ServedModel, batch: Vec<Job>, dequeued
     }
 }
 
-fn reply(r: Ready, prediction: &Prediction, model: &ServedModel, timings: Timings) {
-    let Ready {
-        responder,
-        snapshot,
-        prepared,
-        ..
-    } = r;
-    match forecast(
-        &snapshot,
-        prepared,
-        prediction,
-        model.predictor.spec(),
-        timings,
-    ) {
-        Ok(forecast) => responder.send_forecast(forecast),
-        Err(err) => {
-            error!(model = %model.name(), cause = %err, "cannot build the forecast");
-            responder.send_error(&err);
+#[cfg(test)]
+mod tests {
+    //! The batch pipeline without zenoh: requests are channel ends, models are wrapped `cv`s.
+
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::sync::mpsc;
+
+    use neurosym_nets::predictor::{
+        CvPredictor, ModelSpec, PredictOptions, Predictor, PreparedScene,
+    };
+    use neurosym_proto::{AgentTrack, ErrorCode, StampedPoint};
+
+    use super::*;
+    use crate::reply::error_code;
+
+    type Answer = (String, Result<Forecast, ServeError>);
+
+    /// A request whose answer goes down a channel.
+    struct ChannelRequest {
+        payload: Vec<u8>,
+        arrived: Instant,
+        answers: mpsc::Sender<Answer>,
+    }
+
+    impl Request for ChannelRequest {
+        fn payload(&self) -> Cow<'_, [u8]> {
+            Cow::Borrowed(&self.payload)
         }
+        fn codec(&self) -> Codec {
+            Codec::Json
+        }
+        fn arrived(&self) -> Instant {
+            self.arrived
+        }
+        fn answer(self, request_id: &str, result: Result<Forecast, ServeError>) {
+            let _ = self.answers.send((request_id.to_string(), result));
+        }
+    }
+
+    /// `cv` that fails every batch of more than one scene, and every scene of `poison_agents`
+    /// agents; counts its calls.
+    struct FlakyPredictor {
+        cv: CvPredictor,
+        poison_agents: usize,
+        calls: AtomicUsize,
+    }
+
+    impl Predictor for FlakyPredictor {
+        fn spec(&self) -> &ModelSpec {
+            self.cv.spec()
+        }
+        fn predict_batch(&self, jobs: &[PredictJob<'_>]) -> neurosym_nets::Result<Vec<Prediction>> {
+            self.calls.fetch_add(1, Ordering::SeqCst);
+            if jobs.len() > 1 {
+                return Err(neurosym_nets::Error::Input("batches fail here".into()));
+            }
+            if jobs
+                .iter()
+                .any(|j| j.scene.num_agents == self.poison_agents)
+            {
+                return Err(neurosym_nets::Error::Input("poisoned scene".into()));
+            }
+            self.cv.predict_batch(jobs)
+        }
+        fn predict(
+            &self,
+            scene: &PreparedScene,
+            options: PredictOptions,
+        ) -> neurosym_nets::Result<Prediction> {
+            self.predict_batch(&[PredictJob { scene, options }])?
+                .pop()
+                .ok_or_else(|| neurosym_nets::Error::Input("no result".into()))
+        }
+    }
+
+    fn cfg() -> ServeConfig {
+        ServeConfig::default()
+    }
+
+    fn cv(cfg: &ServeConfig) -> CvPredictor {
+        CvPredictor::new(cfg.cv.time_step, cfg.cv.obs_len, cfg.cv.horizon)
+    }
+
+    fn served(predictor: impl Predictor + 'static) -> ServedModel {
+        ServedModel::new(Arc::new(predictor), None, serde_json::Value::Null).expect("qtc labeller")
+    }
+
+    /// A JSON snapshot `id` of `agents` walkers, 8 points 0.4 s apart.
+    fn scene(id: &str, agents: usize) -> Vec<u8> {
+        let agents = (0..agents)
+            .map(|a| AgentTrack {
+                id: format!("p{a}"),
+                kind: Default::default(),
+                history: (0..8)
+                    .map(|i| StampedPoint {
+                        t: 10.0 - (7 - i) as f64 * 0.4,
+                        x: i as f64 * 0.5,
+                        y: a as f64,
+                    })
+                    .collect(),
+            })
+            .collect();
+        let snapshot = Snapshot::new(id, 10.0, "map", agents);
+        Codec::Json.encode(&snapshot).expect("a snapshot encodes")
+    }
+
+    /// Runs one batch of `payloads` through `model`; the answers, in request order.
+    fn run(model: &ServedModel, payloads: Vec<Vec<u8>>) -> Vec<Answer> {
+        let cfg = cfg();
+        let stats = ServerStats::new();
+        let (tx, rx) = mpsc::channel();
+        let batch = payloads
+            .into_iter()
+            .map(|payload| Job {
+                request: ChannelRequest {
+                    payload,
+                    arrived: Instant::now(),
+                    answers: tx.clone(),
+                },
+                model: "m".into(),
+            })
+            .collect();
+        run_batch(&cfg, &stats, model, batch, Instant::now());
+        drop(tx);
+        rx.iter().collect()
+    }
+
+    fn codes(answers: &[Answer]) -> Vec<Option<ErrorCode>> {
+        answers
+            .iter()
+            .map(|(_, r)| r.as_ref().err().map(error_code))
+            .collect()
+    }
+
+    #[test]
+    fn a_batch_answers_every_request_with_its_forecast() {
+        let model = served(cv(&cfg()));
+        let answers = run(&model, vec![scene("a", 2), scene("b", 3)]);
+        assert_eq!(answers.len(), 2);
+        for ((id, result), (want_id, agents)) in answers.iter().zip([("a", 2), ("b", 3)]) {
+            assert_eq!(id, want_id);
+            let forecast = result.as_ref().expect("a forecast");
+            assert_eq!(forecast.request_id, *want_id);
+            assert_eq!(forecast.agents.len(), agents);
+            assert_eq!(forecast.timings.batch_size, 2);
+        }
+    }
+
+    #[test]
+    fn a_bad_request_is_answered_alone_and_the_rest_are_served() {
+        let model = served(cv(&cfg()));
+        let answers = run(&model, vec![b"{not json".to_vec(), scene("ok", 2)]);
+        // Errors are answered during decoding, before the forward.
+        assert_eq!(codes(&answers), vec![Some(ErrorCode::BadRequest), None]);
+        assert_eq!(
+            answers[0].0, "",
+            "no request id before the snapshot decodes"
+        );
+        assert_eq!(answers[1].0, "ok");
+    }
+
+    #[test]
+    fn a_failed_batch_forward_retries_each_request_alone() {
+        let cfg = cfg();
+        let flaky = FlakyPredictor {
+            cv: cv(&cfg),
+            poison_agents: usize::MAX,
+            calls: AtomicUsize::new(0),
+        };
+        let model = served(flaky);
+        let answers = run(&model, vec![scene("a", 2), scene("b", 3), scene("c", 4)]);
+        assert_eq!(codes(&answers), vec![None, None, None]);
+        for (_, result) in &answers {
+            let forecast = result.as_ref().expect("a forecast");
+            assert_eq!(forecast.timings.batch_size, 1, "served alone");
+        }
+    }
+
+    #[test]
+    fn a_scene_that_fails_alone_gets_inference_and_the_others_are_served() {
+        let cfg = cfg();
+        let flaky = Arc::new(FlakyPredictor {
+            cv: cv(&cfg),
+            poison_agents: 3,
+            calls: AtomicUsize::new(0),
+        });
+        let model = ServedModel::new(flaky.clone(), None, serde_json::Value::Null).expect("qtc");
+        let answers = run(&model, vec![scene("a", 2), scene("bad", 3), scene("c", 4)]);
+        assert_eq!(codes(&answers), vec![None, Some(ErrorCode::Internal), None]);
+        let (id, result) = &answers[1];
+        assert_eq!(id, "bad", "the error echoes the request id");
+        assert!(
+            matches!(result, Err(ServeError::Inference { model, .. }) if model == "cv"),
+            "{result:?}"
+        );
+        // One batch forward, then one per request.
+        assert_eq!(flaky.calls.load(Ordering::SeqCst), 4);
+    }
+
+    #[test]
+    fn workers_answer_unknown_models_and_drain_a_closed_queue() {
+        let cfg = Arc::new(cfg());
+        let ctx = Arc::new(WorkerContext {
+            cfg: cfg.clone(),
+            queue: Arc::new(BatchQueue::new(8)),
+            registry: Arc::new(ModelRegistry::new(&cfg).expect("cv")),
+            stats: Arc::new(ServerStats::new()),
+        });
+        let (tx, rx) = mpsc::channel();
+        for (model, id) in [("cv", "one"), ("nope", "two"), ("default", "three")] {
+            let request = ChannelRequest {
+                payload: scene(id, 2),
+                arrived: Instant::now(),
+                answers: tx.clone(),
+            };
+            let job = Job {
+                request,
+                model: model.into(),
+            };
+            assert!(ctx.queue.try_push(job).is_ok());
+        }
+        drop(tx);
+        ctx.queue.close();
+        WorkerPool::spawn(ctx).expect("workers start").join();
+        let mut answers: Vec<(String, Option<ErrorCode>)> = rx
+            .iter()
+            .map(|(id, r)| {
+                let id = match &r {
+                    Ok(f) => f.request_id.clone(),
+                    Err(_) => id,
+                };
+                (id, r.err().map(|e| error_code(&e)))
+            })
+            .collect();
+        answers.sort_by(|a, b| a.0.cmp(&b.0));
+        assert_eq!(
+            answers,
+            vec![
+                // Not decoded: resolving the model comes first.
+                (String::new(), Some(ErrorCode::UnknownModel)),
+                ("one".into(), None),
+                ("three".into(), None),
+            ]
+        );
     }
 }
 

@@ -136,7 +136,7 @@ pub struct LoadArgs {
     /// Replay scenes from this ETH/UCY test split instead of synthetic ones.
     #[arg(long, value_enum)]
     pub replay: Option<ReplayArg>,
-    /// Data root of the datasets for --replay [default: $NEUROSYM_DATA, else ../shared/datasets].
+    /// Data root of the datasets for --replay [default: $NEUROSYM_DATA, else the checkout's data/].
     #[arg(long, value_name = "DIR")]
     pub data_root: Option<PathBuf>,
     /// Seed of the synthetic scenes and of every request's sampler.

@@ -244,7 +244,7 @@ mod tests {
     #[test]
     fn reads_every_split_of_the_real_data() -> Result<()> {
         let root = test_data_root();
-        // Row totals per split from shared/datasets/eth_ucy/PROVENANCE.md.
+        // Row totals per split from data/README.md (the upstream provenance notes).
         let expected = [
             (EthUcyScene::Eth, [56842, 12094, 5492]),
             (EthUcyScene::Hotel, [55562, 12323, 6543]),

@@ -131,7 +131,7 @@ mod tests {
     #[test]
     fn reads_the_staged_cafe_scene() -> Result<()> {
         let rows = read_jrdb(&test_data_root().join(JRDB_CAFE_FILE))?;
-        // Counts from shared/datasets/jrdb/PROVENANCE.md.
+        // Counts from data/README.md (the upstream provenance notes).
         assert_eq!(rows.len(), 6547);
         let frames: BTreeSet<i64> = rows.iter().map(|r| r.frame).collect();
         assert_eq!(frames.len(), 288);

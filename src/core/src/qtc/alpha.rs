@@ -62,9 +62,9 @@ mod tests {
 
     type TestResult = std::result::Result<(), Box<dyn std::error::Error>>;
 
-    /// `shared/spec/qtc_c_alpha.csv`, read through the repository root's `../shared`.
+    /// The spec's reference table, `data/spec/qtc_c_alpha.csv` (under `NEUROSYM_DATA` when set).
     fn reference_csv() -> PathBuf {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/spec/qtc_c_alpha.csv")
+        crate::dataset::data_root(None).join(crate::dataset::QTC_ALPHA_TABLE)
     }
 
     #[test]

@@ -88,7 +88,7 @@ impl Calculus {
             (Calculus::Bc, 2) => Ok(BC_B_OFFSET + state.code()),
             _ => Err(QtcError::StateNotInCalculus {
                 state: state.to_string(),
-                calculus: self,
+                calculus: self.name(),
             }),
         }
     }

@@ -1,9 +1,8 @@
 //! Errors of the QTC module: state parsing, track and scene shapes, configuration values.
 //!
 //! All variants are cheap to build (no allocation except the parsed input), so they can be
-//! returned from the labelling hot path.
-
-use super::calculus::Calculus;
+//! returned from the labelling hot path. This file imports nothing from the other QTC modules
+//! (they all return these errors), so the module graph has no cycle.
 
 /// Result type of the QTC module.
 pub type Result<T> = std::result::Result<T, QtcError>;
@@ -33,21 +32,13 @@ pub enum QtcError {
         /// Its number of symbols.
         len: usize,
     },
-    /// A state code is out of range for its calculus or length.
-    #[error("state code {code} is out of range for {calculus}")]
-    InvalidCode {
-        /// The code.
-        code: u16,
-        /// The calculus it was decoded for.
-        calculus: Calculus,
-    },
     /// A state exists but is not a state of the given calculus (e.g. 6 symbols for QTC_C).
     #[error("state {state} is not a {calculus} state")]
     StateNotInCalculus {
         /// The state, printed.
         state: String,
-        /// The calculus.
-        calculus: Calculus,
+        /// The calculus's name (`qtc_c`, …).
+        calculus: &'static str,
     },
     /// The two tracks of a pair have different lengths.
     #[error("tracks have different lengths: k has {k} samples, l has {l}")]

@@ -100,20 +100,6 @@ impl LstmCell {
         Ok(self.w_ih.matmul(x)?.broadcast_add(&self.bias)?)
     }
 
-    /// The input part of the gates for a whole sequence `(T, m, in)`: `-> (T, 4h, m)`, contiguous.
-    pub fn input_gates_seq(&self, x: &Tensor) -> Result<Tensor> {
-        let (t_len, m, in_dim) = x.dims3()?;
-        // (T·m, in) @ (in, 4h) + (4h,) -> (T·m, 4h)
-        let g = x
-            .reshape((t_len * m, in_dim))?
-            .matmul(&self.w_ih.t()?)?
-            .broadcast_add(&self.bias.squeeze(1)?)?;
-        // (T, m, 4h) -> (T, 4h, m)
-        Ok(g.reshape((t_len, m, 4 * self.hidden_dim))?
-            .transpose(1, 2)?
-            .contiguous()?)
-    }
-
     /// One step from input gates `(4h, m)` and state `h`, `c` `(h, m)`: returns `(h', c')`, `(h, m)` each.
     ///
     /// f32 on CPU: the fused pointwise op; otherwise [`LstmCell::step_reference`].

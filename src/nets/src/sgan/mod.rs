@@ -4,7 +4,10 @@
 //! - [`scene`]: [`SceneIndex`], the scenes of a batch and the pair index tensors for batched pooling.
 //! - [`mlp`], [`init`]: `make_mlp` and the layer builders with SGAN's training init.
 //! - [`lstm`]: a one-layer LSTM with PyTorch's parameters and a CPU-friendly cell.
-//! - [`encoder`], [`pool`], [`neurosym_pool`], [`decoder`]: the blocks.
+//! - [`encoder`], [`pool`], [`neurosym_pool`], [`decoder`]: the blocks ([`neurosym_pool`] also
+//!   holds [`PairWeighting`], the QTC pair weights that NeuroSyM pooling reads).
+//! - [`packing`]: the batch layout the SGAN-family predictors share (observations, noise draw,
+//!   displacement accumulation).
 //! - [`generator`]: [`Generator`] (`encode` → `context` → `decode`, K samples in the batch dimension).
 //! - [`discriminator`]: the [`Discriminator`].
 //! - [`losses`]: BCE, adversarial, L2 and variety losses.
@@ -22,6 +25,7 @@ pub mod losses;
 pub mod lstm;
 pub mod mlp;
 pub mod neurosym_pool;
+pub mod packing;
 pub mod pool;
 pub mod scene;
 
@@ -32,4 +36,5 @@ pub use losses::{
     bce_loss, discriminator_loss, generator_adversarial_loss, l2_loss_raw, l2_loss_samples,
     variety_loss,
 };
+pub use neurosym_pool::PairWeighting;
 pub use scene::SceneIndex;

@@ -1,4 +1,6 @@
-//! NeuroSyM pooling (spec §5.2), batched over all scenes of a batch.
+//! NeuroSyM pooling (spec §5.2), batched over all scenes of a batch, and [`PairWeighting`], which
+//! makes the pair weights W it reads from observed positions (the predictors and the trainer use
+//! the same one).
 //!
 //! For every ordered pair (i, j) of a scene (j including i), pair row r (see [`SceneIndex`]):
 //!
@@ -22,11 +24,92 @@
 
 use candle_core::Tensor;
 use candle_nn::{Linear, Module, VarBuilder};
+use neurosym_core::qtc::{QtcConfig, SceneLabeller};
+use neurosym_core::track::Point;
 
 use super::init::linear;
 use super::mlp::Mlp;
 use super::scene::SceneIndex;
+use crate::model_file::{AlphaMode, QtcSettings};
 use crate::{Error, Result};
+
+/// Turns observed positions into the `(P·P, obs_len)` pair weights of NeuroSyM pooling (spec §5.1).
+#[derive(Debug, Clone)]
+pub struct PairWeighting {
+    config: QtcConfig,
+    labeller: SceneLabeller,
+    mode: AlphaMode,
+    constant: f32,
+}
+
+impl PairWeighting {
+    /// Weighting for the given settings; [`AlphaMode::Constant`] needs `alpha_constant`.
+    pub fn new(settings: &QtcSettings) -> Result<Self> {
+        let labeller =
+            SceneLabeller::new(&settings.config).map_err(|e| Error::Config(e.to_string()))?;
+        let constant = match settings.alpha_mode {
+            AlphaMode::Cnd => 0.0,
+            AlphaMode::None => 1.0,
+            AlphaMode::Constant => settings
+                .alpha_constant
+                .filter(|c| c.is_finite() && *c >= 0.0)
+                .ok_or_else(|| {
+                    Error::Config("alpha_mode constant needs a finite alpha_constant >= 0".into())
+                })?,
+        };
+        Ok(Self {
+            config: settings.config,
+            labeller,
+            mode: settings.alpha_mode,
+            constant,
+        })
+    }
+
+    /// The QTC configuration behind the weights.
+    pub fn qtc(&self) -> &QtcConfig {
+        &self.config
+    }
+
+    /// How weights are made from the states.
+    pub fn mode(&self) -> AlphaMode {
+        self.mode
+    }
+
+    /// Appends the weights of one scene (`positions` time-major, `obs_len * p` points) to `out`:
+    /// row `i·P + j`, column t. `cnd`: alpha of the QTC state of step t−1 → t (0 at t = 0, 1 for
+    /// self); `constant` / `none`: self 1, others 0 at t = 0 and the constant (1 for `none`) after.
+    pub fn append(
+        &self,
+        positions: &[Point],
+        p: usize,
+        obs_len: usize,
+        out: &mut Vec<f32>,
+    ) -> Result<()> {
+        let start = out.len();
+        out.resize(start + p * p * obs_len, 0.0);
+        let w = &mut out[start..];
+        match self.mode {
+            AlphaMode::Cnd => self
+                .labeller
+                .weights_into(positions, None, p, obs_len, w)
+                .map_err(|e| Error::Input(e.to_string()))?,
+            AlphaMode::Constant | AlphaMode::None => {
+                for i in 0..p {
+                    for j in 0..p {
+                        let row = &mut w[(i * p + j) * obs_len..(i * p + j + 1) * obs_len];
+                        if i == j {
+                            row.fill(1.0);
+                        } else {
+                            row.fill(self.constant);
+                            row[0] = 0.0;
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
 
 /// NeuroSyM pooling; names `spatial_embedding.*` and `mlp_pre_pool.{0,2}.*` under its prefix
 /// (`pool_net_g` in the generator).

@@ -154,11 +154,6 @@ impl SceneIndex {
         self.num_pairs
     }
 
-    /// Largest scene size P_max.
-    pub fn max_scene_size(&self) -> usize {
-        self.max_size
-    }
-
     /// First pair row of each scene (`offset_s`).
     pub fn pair_offsets(&self) -> &[usize] {
         &self.pair_offsets

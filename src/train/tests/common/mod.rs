@@ -16,9 +16,9 @@ pub fn repo_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-/// The staged datasets (`shared/datasets` next to the checkout).
+/// The data root: `NEUROSYM_DATA`, else the checkout's `data/`.
 pub fn data_root() -> PathBuf {
-    repo_root().join("../shared/datasets")
+    neurosym_core::dataset::data_root(None)
 }
 
 /// `neurosym-train train <args> --out <out> --data-root <root>`, single-threaded, stdout dropped,
