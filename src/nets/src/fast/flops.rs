@@ -80,3 +80,57 @@ pub fn flops_per_scene(cfg: &SganConfig, agents: usize, samples: usize) -> FlopC
             transcendentals: 0,
         }
 }
+
+/// The operations of one [`super::FastGeneratorStep::step`] on scenes of `sizes` agents with
+/// `samples` samples each, when the pooling backward went through `pool_pairs` distinct pairs
+/// ([`super::StepOutput::pool_pairs`]).
+///
+/// The count follows the code: the K-sample forward of [`flops_per_scene`] (its encoder replaced
+/// by the unfolded one the step keeps states of: input embedding, `W_ih`, `W_hh`), the winners'
+/// decoder again unfolded (`W_ih`, `W_hh`, `hidden2pos` and the embedding per step), and the
+/// backward of each layer at twice its forward (the weight gradient and the input gradient);
+/// the pooling backward per pair recomputes the first layer (`2·3S·H`), then `W2`'s two
+/// gradients (`4·H·B`) and `Vᵀ`'s (`2·3S·H`), S the steps it reads; per agent `H W1_hᵀ`, its
+/// gradient and the encoder-state gradient (`3·2·h·H`). The LSTM backward re-evaluates the
+/// cell's five σ / tanh per unit and step.
+pub fn train_step_flops(
+    cfg: &SganConfig,
+    sizes: &[usize],
+    samples: usize,
+    pool_pairs: usize,
+) -> FlopCount {
+    let n: u64 = sizes.iter().map(|&p| p as u64).sum();
+    let t = cfg.obs_len as u64;
+    let l = cfg.pred_len as u64;
+    let emb = cfg.embedding_dim as u64;
+    let he = cfg.encoder_h_dim_g as u64;
+    let hd = cfg.decoder_h_dim_g as u64;
+    let hid = cfg.pool_mlp_dim as u64;
+    let bott = cfg.bottleneck_dim as u64;
+    let mlp = cfg.mlp_dim as u64;
+    let cin = cfg.context_in_dim() as u64;
+    let cout = cfg.context_out_dim() as u64;
+    let forward = sizes.iter().fold(FlopCount::default(), |acc, &p| {
+        acc + flops_per_scene(cfg, p, samples)
+    });
+    let enc_folded = n * (t * 4 * he * 2 * 2 + (t - 1) * he * 4 * he * 2);
+    let enc_step = 2 * 2 * emb + 2 * emb * 4 * he + 2 * he * 4 * he;
+    let dec_step = 2 * 2 * emb + 2 * emb * 4 * hd + 2 * hd * 4 * hd + 2 * hd * 2;
+    let tape = n * (t * enc_step + l * dec_step) - enc_folded;
+    let ctx = n * 2 * (mlp * cin + cout * mlp);
+    let steps = match cfg.pooling {
+        Pooling::PoolNet => 1,
+        _ => t,
+    };
+    let pool = match cfg.pooling {
+        Pooling::None => 0,
+        _ => pool_pairs as u64 * hid * (4 * 3 * steps + 4 * bott) + n * 3 * 2 * he * hid,
+    };
+    let backward = 2 * (n * (t * enc_step + l * dec_step)) + 2 * ctx + pool;
+    let cells = 5 * n * (t * he + l * hd);
+    forward
+        + FlopCount {
+            flops: tape + backward,
+            transcendentals: cells * 2,
+        }
+}

@@ -31,7 +31,7 @@ use std::sync::Mutex;
 
 use candle_core::Tensor;
 
-pub use flops::{FlopCount, flops_per_scene};
+pub use flops::{FlopCount, flops_per_scene, train_step_flops};
 pub use forward::{BatchInput, FastScratch, FastSgan};
 pub use train::{FastGeneratorStep, StepOutput, TrainBatch};
 

@@ -32,3 +32,23 @@ pub fn linear(in_dim: usize, out_dim: usize, vb: VarBuilder) -> Result<Linear> {
     )?;
     Ok(Linear::new(weight, Some(bias)))
 }
+
+/// The start of a [`super::config::Decoding::CvResidual`] model: `decoder.hidden2pos` set to zero,
+/// so that the untrained generator predicts exactly constant velocity. Does nothing for the
+/// other decodings.
+pub fn zero_residual_head(vars: &candle_nn::VarMap, cfg: &super::SganConfig) -> Result<()> {
+    if cfg.decoding != super::config::Decoding::CvResidual {
+        return Ok(());
+    }
+    let data = vars
+        .data()
+        .lock()
+        .map_err(|_| crate::Error::Config("varmap lock poisoned".into()))?;
+    for name in ["decoder.hidden2pos.weight", "decoder.hidden2pos.bias"] {
+        let var = data
+            .get(name)
+            .ok_or_else(|| crate::Error::Config(format!("no variable {name}")))?;
+        var.set(&var.as_tensor().zeros_like()?)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,200 @@
+//! The generator's training step on the fast path ([`FastGeneratorStep::step`]: K = 20 samples
+//! forward, winners' backward) on batches of 64 scenes of the zara1 leave-one-out training split,
+//! pred 12, for SGAN-20VP-20, NeuroSyM-SGAN and SGAN-20V-20, beside the candle forward + autograd
+//! of the same loss, and this core's FMA peak. Throughput is the step's FLOPs
+//! ([`train_step_flops`]). The trainer's whole iteration (batching, Adam) is
+//! `cargo bench -p neurosym-train --bench train_step`.
+//!
+//! `RAYON_NUM_THREADS=1 cargo bench -p neurosym-nets --bench fast_train`
+
+use std::collections::HashMap;
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+use candle_core::{DType, Device, Tensor};
+use candle_nn::{VarBuilder, VarMap};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use neurosym_core::dataset::{EthUcyScene, Split, data_root};
+use neurosym_core::rng::Rng;
+use neurosym_core::window::{SceneWindow, WindowConfig, WindowSet};
+use neurosym_nets::fast::{FastGeneratorStep, TrainBatch, simd, train_step_flops};
+use neurosym_nets::sgan::{Generator, Pooling, SceneIndex, SganConfig, variety_loss};
+
+const K: usize = 20;
+const SCENES: usize = 64;
+
+/// A batch, flattened as the step reads it.
+struct Flat {
+    sizes: Vec<usize>,
+    obs_abs: Vec<f32>,
+    obs_rel: Vec<f32>,
+    pred_rel: Vec<f32>,
+    weights: Vec<f32>,
+    noise: Vec<f32>,
+}
+
+impl Flat {
+    fn new(windows: &[&SceneWindow], cfg: &SganConfig, rng: &mut Rng) -> Self {
+        let (to, tp) = (cfg.obs_len, cfg.pred_len);
+        let sizes: Vec<usize> = windows.iter().map(|w| w.num_agents()).collect();
+        let n: usize = sizes.iter().sum();
+        let mut f = Flat {
+            obs_abs: vec![0.0; to * n * 2],
+            obs_rel: vec![0.0; to * n * 2],
+            pred_rel: vec![0.0; tp * n * 2],
+            weights: match cfg.pooling {
+                Pooling::NeuroSym => vec![0.5; sizes.iter().map(|p| p * p).sum::<usize>() * to],
+                _ => Vec::new(),
+            },
+            noise: vec![0.0; sizes.len() * K * cfg.noise_dim],
+            sizes,
+        };
+        rng.fill_normal_f32(&mut f.noise);
+        let mut off = 0;
+        for w in windows {
+            for a in 0..w.num_agents() {
+                for t in 0..to + tp {
+                    let (p, r) = (w.pos(t, a), w.rel(t, a));
+                    if t < to {
+                        let at = (t * n + off + a) * 2;
+                        f.obs_abs[at..at + 2].copy_from_slice(&[p[0] as f32, p[1] as f32]);
+                        f.obs_rel[at..at + 2].copy_from_slice(&[r[0] as f32, r[1] as f32]);
+                    } else {
+                        let at = ((t - to) * n + off + a) * 2;
+                        f.pred_rel[at..at + 2].copy_from_slice(&[r[0] as f32, r[1] as f32]);
+                    }
+                }
+            }
+            off += w.num_agents();
+        }
+        f
+    }
+
+    fn batch(&self) -> TrainBatch<'_> {
+        TrainBatch {
+            sizes: &self.sizes,
+            obs_abs: &self.obs_abs,
+            obs_rel: &self.obs_rel,
+            pair_weights: &self.weights,
+            pred_rel: &self.pred_rel,
+            noise: &self.noise,
+            samples: K,
+        }
+    }
+}
+
+/// The candle forward of all K samples and the autograd of the variety loss.
+fn candle_step(g: &Generator, f: &Flat, cfg: &SganConfig) -> f32 {
+    let dev = Device::Cpu;
+    let n: usize = f.sizes.iter().sum();
+    let run = || -> candle_core::Result<f32> {
+        let scenes = SceneIndex::from_sizes(&f.sizes, &dev).map_err(candle_core::Error::wrap)?;
+        let abs = Tensor::from_slice(&f.obs_abs, (cfg.obs_len, n, 2), &dev)?;
+        let rel = Tensor::from_slice(&f.obs_rel, (cfg.obs_len, n, 2), &dev)?;
+        let gt = Tensor::from_slice(&f.pred_rel, (cfg.pred_len, n, 2), &dev)?;
+        let w = (!f.weights.is_empty())
+            .then(|| {
+                Tensor::from_slice(
+                    &f.weights,
+                    (f.weights.len() / cfg.obs_len, cfg.obs_len),
+                    &dev,
+                )
+            })
+            .transpose()?;
+        let z = Tensor::from_slice(&f.noise, (f.sizes.len(), K, cfg.noise_dim), &dev)?
+            .transpose(0, 1)?
+            .contiguous()?;
+        let fake = g
+            .forward(&abs, &rel, &scenes, w.as_ref(), &z)
+            .map_err(candle_core::Error::wrap)?;
+        let loss = variety_loss(&fake, &gt, None, &scenes).map_err(candle_core::Error::wrap)?;
+        let grads = loss.backward()?;
+        black_box(grads);
+        loss.to_scalar::<f32>()
+    };
+    run().expect("candle step")
+}
+
+/// Measured FMA throughput of one core with the fast kernels, GFLOP/s.
+fn peak_gflops() -> f64 {
+    let iters = 20_000_000;
+    let t = Instant::now();
+    black_box(simd::fma_probe(iters, 1.0));
+    (iters * simd::fma_probe_flops_per_iter()) as f64 / t.elapsed().as_secs_f64() / 1e9
+}
+
+fn bench(c: &mut Criterion) {
+    let root = data_root(None);
+    let windows = WindowSet::eth_ucy(
+        &root,
+        EthUcyScene::Zara1,
+        Split::Train,
+        WindowConfig::sgan(12),
+    )
+    .expect("zara1 training split")
+    .windows;
+    let mut rng = Rng::new(0);
+    let picked: Vec<&SceneWindow> = (0..SCENES)
+        .map(|_| &windows[rng.below(windows.len())])
+        .collect();
+    let peak = peak_gflops();
+    eprintln!(
+        "fast_train: {} ({peak:.1} GFLOP/s FMA peak on one core)",
+        simd::level().name()
+    );
+    let mut group = c.benchmark_group("generator_step_batch64_k20_pred12");
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(10));
+    for (name, cfg) in [
+        ("sgan", SganConfig::sgan_20vp_20()),
+        ("neurosym_sgan", SganConfig::neurosym()),
+        ("sgan_no_pool", SganConfig::sgan_20v_20()),
+    ] {
+        let vars = VarMap::new();
+        let g = Generator::new(
+            &cfg,
+            VarBuilder::from_varmap(&vars, DType::F32, &Device::Cpu),
+        )
+        .expect("generator");
+        let tensors: HashMap<String, Tensor> = vars
+            .data()
+            .lock()
+            .expect("vars")
+            .iter()
+            .map(|(k, v)| (k.clone(), v.as_tensor().clone()))
+            .collect();
+        let f = Flat::new(&picked, &cfg, &mut rng);
+        let mut step = FastGeneratorStep::new();
+        let out = step.step(&cfg, &tensors, &f.batch(), 1.0).expect("step");
+        let work = train_step_flops(&cfg, &f.sizes, K, out.pool_pairs);
+        let t = Instant::now();
+        let reps = 5;
+        for _ in 0..reps {
+            black_box(step.step(&cfg, &tensors, &f.batch(), 1.0).expect("step"));
+        }
+        let secs = t.elapsed().as_secs_f64() / reps as f64;
+        eprintln!(
+            "fast_train {name}: {} agents, {:.3} GFLOP + {:.1} M σ/tanh per step; {:.1} ms → {:.1} GFLOP/s \
+             ({:.1} % of peak; the FLOPs alone need {:.1} ms at peak)",
+            f.sizes.iter().sum::<usize>(),
+            work.flops as f64 / 1e9,
+            work.transcendentals as f64 / 1e6,
+            secs * 1e3,
+            work.flops as f64 / secs / 1e9,
+            100.0 * work.flops as f64 / secs / 1e9 / peak,
+            work.flops as f64 / peak / 1e6,
+        );
+        group.throughput(Throughput::Elements(work.flops));
+        group.bench_function(format!("{name}/fast"), |b| {
+            b.iter(|| black_box(step.step(&cfg, &tensors, &f.batch(), 1.0).expect("step")))
+        });
+        group.bench_function(format!("{name}/candle"), |b| {
+            b.iter(|| black_box(candle_step(&g, &f, &cfg)))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,185 @@
+//! The CV-residual decoding: a generator whose `hidden2pos` is zero (the trainer's start,
+//! `sgan::init::zero_residual_head`) predicts exactly constant velocity, through both serving
+//! paths; a standing agent stays put; and the residual is turned into each agent's heading frame.
+
+mod common;
+
+use std::collections::HashMap;
+
+use candle_core::{DType, Device, Tensor};
+use candle_nn::{VarBuilder, VarMap};
+use common::{TestResult, reseed};
+use neurosym_nets::fast::FastSganPredictor;
+use neurosym_nets::predictor::{
+    Architecture, ModelSpec, PredictJob, PredictOptions, Predictor, PreparedScene,
+};
+use neurosym_nets::sgan::config::{Decoding, cv_residual};
+use neurosym_nets::sgan::init::zero_residual_head;
+use neurosym_nets::sgan::{Generator, SganConfig};
+use neurosym_nets::sgan_predictor::SganPredictor;
+
+fn scene() -> PreparedScene {
+    // agent 0 walks diagonally, agent 1 stands, agent 2 curves
+    let mut positions = Vec::new();
+    for t in 0..8 {
+        let t = t as f64;
+        positions.push([0.3 * t, 0.2 * t]);
+        positions.push([4.0, -1.0]);
+        positions.push([-2.0 + 0.4 * t, 3.0 + 0.02 * t * t]);
+    }
+    PreparedScene {
+        obs_len: 8,
+        num_agents: 3,
+        positions,
+        static_objects: Vec::new(),
+    }
+}
+
+fn predictors(cfg: &SganConfig) -> TestResult<(SganPredictor, FastSganPredictor)> {
+    let vars = VarMap::new();
+    Generator::new(
+        cfg,
+        VarBuilder::from_varmap(&vars, DType::F32, &Device::Cpu),
+    )?;
+    reseed(&vars, 5)?;
+    zero_residual_head(&vars, cfg)?;
+    let tensors: HashMap<String, Tensor> = vars
+        .data()
+        .lock()
+        .map_err(|e| e.to_string())?
+        .iter()
+        .map(|(k, v)| (k.clone(), v.as_tensor().clone()))
+        .collect();
+    let spec = ModelSpec {
+        name: "residual".into(),
+        version: "test".into(),
+        architecture: Architecture::Sgan,
+        obs_len: 8,
+        pred_len: cfg.pred_len,
+        max_horizon: cfg.pred_len,
+        time_step: 0.4,
+        qtc: None,
+        uses_static_objects: false,
+    };
+    let candle = SganPredictor::from_tensors(spec, cfg, None, tensors.clone())?;
+    let fast = FastSganPredictor::from_candle(&candle, &tensors)?;
+    Ok((candle, fast))
+}
+
+#[test]
+fn an_untrained_residual_model_is_constant_velocity() -> TestResult {
+    let cfg = SganConfig {
+        decoding: Decoding::CvResidual,
+        ..SganConfig::sgan_20vp_20()
+    };
+    let (candle, fast) = predictors(&cfg)?;
+    let sc = scene();
+    let job = PredictJob {
+        scene: &sc,
+        options: PredictOptions {
+            samples: 5,
+            horizon: 12,
+            seed: 1,
+        },
+    };
+    for p in [&candle as &dyn Predictor, &fast] {
+        let out = p.predict_batch(&[job])?.remove(0);
+        for k in 0..5 {
+            for t in 0..12 {
+                for a in 0..3 {
+                    let last = sc.positions[7 * 3 + a];
+                    let prev = sc.positions[6 * 3 + a];
+                    let step = (t + 1) as f64;
+                    let want = [
+                        last[0] + step * (last[0] - prev[0]),
+                        last[1] + step * (last[1] - prev[1]),
+                    ];
+                    let got = out.positions[(k * 12 + t) * 3 + a];
+                    assert!(
+                        (got[0] - want[0]).abs() < 1e-5 && (got[1] - want[1]).abs() < 1e-5,
+                        "{}: sample {k} step {t} agent {a}: {got:?} vs {want:?}",
+                        p.spec().name
+                    );
+                }
+            }
+        }
+        // the standing agent stays exactly where it stood
+        assert!(
+            out.positions
+                .iter()
+                .skip(1)
+                .step_by(3)
+                .all(|q| *q == [4.0, -1.0])
+        );
+    }
+    Ok(())
+}
+
+#[test]
+fn the_residual_turns_with_the_heading() {
+    // heading along +y: a residual along +x (forward in the heading frame) adds along +y
+    let d = cv_residual([0.0, 0.5], [0.1, 0.0]);
+    assert!(
+        (d[0] - 0.0).abs() < 1e-7 && (d[1] - 0.6).abs() < 1e-7,
+        "{d:?}"
+    );
+    // and a residual along +y (left of the heading) points to −x
+    let d = cv_residual([0.0, 0.5], [0.0, 0.1]);
+    assert!(
+        (d[0] + 0.1).abs() < 1e-7 && (d[1] - 0.5).abs() < 1e-7,
+        "{d:?}"
+    );
+    // no heading below the threshold: the world frame
+    assert_eq!(cv_residual([0.0, 0.0], [0.1, 0.2]), [0.1, 0.2]);
+}
+
+#[test]
+fn a_trained_residual_head_moves_away_from_cv_in_both_paths_alike() -> TestResult {
+    // with a non-zero head both paths still agree (the transform is the same function)
+    let cfg = SganConfig {
+        decoding: Decoding::CvResidual,
+        ..SganConfig::sgan_20vp_20()
+    };
+    let vars = VarMap::new();
+    Generator::new(
+        &cfg,
+        VarBuilder::from_varmap(&vars, DType::F32, &Device::Cpu),
+    )?;
+    reseed(&vars, 6)?;
+    let tensors: HashMap<String, Tensor> = vars
+        .data()
+        .lock()
+        .map_err(|e| e.to_string())?
+        .iter()
+        .map(|(k, v)| (k.clone(), v.as_tensor().clone()))
+        .collect();
+    let (candle0, _) = predictors(&cfg)?;
+    let candle = SganPredictor::from_tensors(candle0.spec().clone(), &cfg, None, tensors.clone())?;
+    let fast = FastSganPredictor::from_candle(&candle, &tensors)?;
+    let sc = scene();
+    let job = PredictJob {
+        scene: &sc,
+        options: PredictOptions {
+            samples: 3,
+            horizon: 12,
+            seed: 2,
+        },
+    };
+    let a = candle.predict_batch(&[job])?.remove(0);
+    let b = fast.predict_batch(&[job])?.remove(0);
+    let max = a
+        .positions
+        .iter()
+        .zip(&b.positions)
+        .map(|(p, q)| (p[0] - q[0]).abs().max((p[1] - q[1]).abs()))
+        .fold(0.0, f64::max);
+    assert!(max < 1e-4, "candle and fast differ by {max} m");
+    let moved = a
+        .positions
+        .iter()
+        .skip(1)
+        .step_by(3)
+        .any(|q| (q[0] - 4.0).abs() > 1e-3);
+    assert!(moved, "a random head should move the standing agent");
+    Ok(())
+}
