@@ -6,11 +6,39 @@
 #
 # Plan lines (blank lines and # comments ignored):
 #   <out.safetensors> <arch> <dataset> <pred_len> <seed> <qtc_threshold> <iterations> [extra train flags...]
+# The arch picks the subcommand: `train darnn` for darnn / neurosym-darnn, else `train sgan`; the
+# extra flags are that subcommand's (docs/training.md, docs/darnn.md).
 # Usage: scripts/train-plan.sh PLAN [path/to/neurosym-train]
 set -euo pipefail
 plan="$1"
 bin="${2:-target/release/neurosym-train}"
 export RAYON_NUM_THREADS=1
+
+# A binary from before the `train sgan|darnn` subcommands (e.g. a frozen runs/bin/ one) takes the
+# old spelling: no subcommand, and the DA-RNN flags named --darnn-*.
+old_spelling=0
+"$bin" train sgan --help >/dev/null 2>&1 || old_spelling=1
+
+# The train subcommand and flags of one plan line: args <arch> [extra flags...].
+train_words() {
+  local arch="$1" family=sgan f
+  shift
+  [[ "$arch" == darnn || "$arch" == neurosym-darnn ]] && family=darnn
+  if [[ $old_spelling -eq 0 ]]; then
+    echo "$family --arch $arch $*"
+    return
+  fi
+  local words="--arch $arch"
+  for f in "$@"; do
+    case "$family:$f" in
+      darnn:--batch-size | darnn:--epochs | darnn:--lr | darnn:--lr-decay | darnn:--decay-every | \
+        darnn:--clip | darnn:--hidden | darnn:--no-input-attention | darnn:--radius | \
+        darnn:--n-star | darnn:--obs-len) words+=" --darnn-${f#--}" ;;
+      *) words+=" $f" ;;
+    esac
+  done
+  echo "$words"
+}
 
 # Trains one plan line under its lock; returns 0 if it trained, 1 if the job was taken or done.
 run_job() {
@@ -30,8 +58,10 @@ run_job() {
   [[ -f "$out.run/checkpoint.safetensors" ]] && resume=(--resume)
   echo "$(date -u +%FT%TZ) train $out ${resume[*]}"
   local rc=0
-  "$bin" train --arch "$arch" --dataset "$dataset" --pred-len "$pred" --seed "$seed" \
-    --qtc-threshold "$q" --iterations "$iters" --out "$out" --quiet "$@" "${resume[@]}" || rc=$?
+  local words
+  read -r -a words <<< "$(train_words "$arch" "$@")"
+  "$bin" train "${words[@]}" --dataset "$dataset" --pred-len "$pred" --seed "$seed" \
+    --qtc-threshold "$q" --iterations "$iters" --out "$out" --quiet "${resume[@]}" || rc=$?
   exec 9>&-
   rm -f "$out.lock"
   if [[ $rc -ne 0 ]]; then

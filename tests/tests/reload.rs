@@ -11,7 +11,7 @@ use neurosym_e2e::{
     start_server, test_config, within,
 };
 use neurosym_proto::{Codec, ErrorCode, HealthStatus};
-use neurosym_train::trainer::{TrainArgs, train};
+use neurosym_train::train_command::{TrainCommand, run as train};
 
 type TestResult = anyhow::Result<()>;
 
@@ -204,8 +204,8 @@ async fn deleted_files_unload_but_default_and_cv_stay() -> TestResult {
 /// `neurosym-train train` arguments, parsed as on the command line.
 #[derive(Parser)]
 struct TrainCli {
-    #[command(flatten)]
-    args: TrainArgs,
+    #[command(subcommand)]
+    command: TrainCommand,
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -215,14 +215,14 @@ async fn a_model_the_trainer_writes_is_served_within_a_few_polls() -> TestResult
     let server = start_server(test_config(dir.path())).await?;
     let data = neurosym_core::dataset::data_root(None);
     let out = dir.path().join("trained.safetensors");
-    let argv = "train --arch neurosym-sgan --dataset zara1 --pred-len 8 --iterations 4 --batch-size 4 \
+    let argv = "train sgan --arch neurosym-sgan --dataset zara1 --pred-len 8 --iterations 4 --batch-size 4 \
                 --best-k 2 --max-windows 16 --final-eval none --quiet";
     let mut argv: Vec<std::ffi::OsString> = argv.split_whitespace().map(Into::into).collect();
     argv.extend(["--out".into(), out.into_os_string()]);
     argv.extend(["--run-dir".into(), run_dir.path().as_os_str().to_owned()]);
-    let mut args = TrainCli::try_parse_from(argv)?.args;
-    args.data_root = Some(data);
-    let outcome = tokio::task::spawn_blocking(move || train(&args)).await??;
+    argv.extend(["--data-root".into(), data.into_os_string()]);
+    let command = TrainCli::try_parse_from(argv)?.command;
+    let outcome = tokio::task::spawn_blocking(move || train(&command)).await??;
     let version = neurosym_nets::model_file::read_model_file(&outcome.out)?
         .manifest
         .version;

@@ -1,21 +1,34 @@
 //! neurosym-train: the trainer and evaluator behind the `neurosym-train` binary.
 //!
 //! # Layout
-//! - [`darnn`]: DA-RNN / NeuroSyM DA-RNN on the JRDB café scene: data, metrics, training, evaluation.
+//! - [`train_command`]: `neurosym-train train sgan|darnn`, one subcommand per model family;
+//!   [`legacy_args`] reads the old `train --arch …` spelling.
+//! - [`learner`]: the one training loop (run files, resume, validation, checkpoints, progress,
+//!   `--stop-after`, the final model file), generic over a [`learner::Trainable`].
+//! - [`sgan`]: the SGAN family as a trainable: arguments, models, the D and G steps, validation.
+//! - [`darnn`]: DA-RNN / NeuroSyM DA-RNN on the JRDB café scene: data, metrics, the trainable,
+//!   evaluation.
+//! - [`run_args`], [`qtc_args`]: the flags both families share.
+//! - `checkpoint`, `run_files`, `progress`: the loop's plumbing (checkpoint files, the run
+//!   directory and its log, the progress bar and wall clock).
+//! - [`batch`]: training samples (windows + NeuroSyM weights), collation, the shuffling loader.
 //! - [`eval`]: `neurosym-train eval` (arguments, report as a table or JSON).
 //! - [`evaluate`]: best-of-K evaluation of any predictor on scene windows.
-//! - [`batch`]: training samples (windows + NeuroSyM weights), collation, the shuffling loader.
-//! - `checkpoint`: the run plumbing both trainers share (run directory and log, checkpoint files,
-//!   resume checks, progress bar, `--stop-after`).
 //! - [`plot`]: `neurosym-train plot`, a PNG of test windows with K samples per model.
 //! - [`qtc_stats`]: `neurosym-train qtc-stats`, the QTC state distribution per threshold on ETH/UCY.
-//! - [`trainer`]: `neurosym-train train`, the SGAN-family training loop with checkpoints and resume.
 
 pub mod batch;
 mod checkpoint;
 pub mod darnn;
 pub mod eval;
 pub mod evaluate;
+pub mod learner;
+pub mod legacy_args;
 pub mod plot;
+mod progress;
+pub mod qtc_args;
 pub mod qtc_stats;
-pub mod trainer;
+pub mod run_args;
+mod run_files;
+pub mod sgan;
+pub mod train_command;

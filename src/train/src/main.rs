@@ -3,7 +3,7 @@
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use neurosym_train::{eval, plot, qtc_stats, trainer};
+use neurosym_train::{eval, legacy_args, plot, qtc_stats, train_command};
 
 /// NeuroSyM trainer and evaluator.
 #[derive(Debug, Parser)]
@@ -17,8 +17,9 @@ struct Cli {
 enum Command {
     /// Evaluate a model (`cv` or a model file) on the ETH/UCY leave-one-out test splits.
     Eval(eval::EvalArgs),
-    /// Train an SGAN-family model (sgan, neurosym-sgan, neurosym-sgan-const) into a model file.
-    Train(Box<trainer::TrainArgs>),
+    /// Train a model into a model file: `train sgan` (SGAN family) or `train darnn` (DA-RNN).
+    #[command(subcommand)]
+    Train(train_command::TrainCommand),
     /// Measure the QTC state distribution per threshold on ETH/UCY (share of states with a `0`, alpha).
     QtcStats(qtc_stats::QtcStatsArgs),
     /// Draw test windows with observed tracks, ground truth and K samples per model (PNG).
@@ -28,12 +29,19 @@ enum Command {
 fn main() -> ExitCode {
     // Before any thread exists (see the function's docs).
     neurosym_nets::default_single_threaded_math();
-    let cli = Cli::parse();
+    let (argv, legacy) = legacy_args::upgrade(std::env::args_os().collect());
+    if legacy {
+        eprintln!(
+            "note: `train --arch …` is the old spelling, read as `train sgan|darnn …` \
+             (docs/training.md)"
+        );
+    }
+    let cli = Cli::parse_from(argv);
     let result = match cli.command {
         Command::Eval(args) => eval::run(&args),
         Command::QtcStats(args) => qtc_stats::run(&args),
         Command::Plot(args) => plot::run(&args),
-        Command::Train(args) => trainer::train(&args).and_then(|outcome| {
+        Command::Train(command) => train_command::run(&command).and_then(|outcome| {
             println!("{}", serde_json::to_string_pretty(&outcome)?);
             Ok(())
         }),

@@ -11,6 +11,7 @@ use common::{TestResult, eval_json, run_ok, tensors};
 fn train_cmd(out: &Path) -> Command {
     common::train_cmd(
         &[
+            "darnn",
             "--arch",
             "neurosym-darnn",
             "--dataset",
@@ -19,7 +20,7 @@ fn train_cmd(out: &Path) -> Command {
             "8",
             "--iterations",
             "10",
-            "--darnn-hidden",
+            "--hidden",
             "12",
             "--max-windows",
             "30",
@@ -32,9 +33,9 @@ fn train_cmd(out: &Path) -> Command {
             "5",
             "--qtc-threshold",
             "0.02",
-            "--darnn-decay-every",
+            "--decay-every",
             "4",
-            "--darnn-lr-decay",
+            "--lr-decay",
             "0.5",
         ],
         out,
@@ -67,7 +68,7 @@ fn stopped_and_resumed_equals_uninterrupted() -> TestResult {
     c.args(["--stop-after", "3"]);
     let _ = c.output()?;
     let mut c = train_cmd(&other);
-    c.args(["--resume", "--darnn-clip", "1.0"]);
+    c.args(["--resume", "--clip", "1.0"]);
     let out = c.output()?;
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("other arguments"));

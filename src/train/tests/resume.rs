@@ -13,6 +13,7 @@ use common::{TestResult, eval_json, run_ok, tensors};
 fn train_cmd(out: &Path) -> Command {
     common::train_cmd(
         &[
+            "sgan",
             "--arch",
             "neurosym-sgan",
             "--dataset",

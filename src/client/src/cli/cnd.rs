@@ -12,17 +12,6 @@ use clap::{Args, ValueEnum};
 use neurosym_core::qtc::{Calculus, Cnd, CndRule};
 use serde::Serialize;
 
-use super::CalculusArg;
-
-/// `--rule` values.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum RuleArg {
-    /// R1 continuity + R2 dominance (the project default).
-    Dominance,
-    /// R1 continuity only.
-    Continuity,
-}
-
 /// `--format` values.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum FormatArg {
@@ -37,10 +26,10 @@ pub enum FormatArg {
 pub struct CndArgs {
     /// QTC variant.
     #[arg(long, value_enum)]
-    pub calculus: CalculusArg,
+    pub calculus: Calculus,
     /// Rules that generate the neighbourhood.
-    #[arg(long, value_enum, default_value_t = RuleArg::Dominance)]
-    pub rule: RuleArg,
+    #[arg(long, value_enum, default_value_t = CndRule::Dominance)]
+    pub rule: CndRule,
     /// Output format.
     #[arg(long, value_enum)]
     pub format: FormatArg,
@@ -56,12 +45,8 @@ struct Entry {
 
 /// Writes the CND selected by `args` to `output`; returns exit code 0. `Err` on I/O failure.
 pub fn run(args: &CndArgs, mut output: impl Write) -> anyhow::Result<u8> {
-    let calculus: Calculus = args.calculus.into();
-    let rule = match args.rule {
-        RuleArg::Dominance => CndRule::Dominance,
-        RuleArg::Continuity => CndRule::Continuity,
-    };
-    let cnd = Cnd::new(calculus, rule);
+    let calculus = args.calculus;
+    let cnd = Cnd::new(calculus, args.rule);
     let name = |i: u16| calculus.state(i).map(|s| s.to_string()).unwrap_or_default();
     match args.format {
         FormatArg::Json => {
@@ -100,7 +85,7 @@ mod tests {
     use super::*;
     use serde_json::Value;
 
-    fn output(calculus: CalculusArg, rule: RuleArg, format: FormatArg) -> anyhow::Result<String> {
+    fn output(calculus: Calculus, rule: CndRule, format: FormatArg) -> anyhow::Result<String> {
         let mut out = Vec::new();
         assert_eq!(
             run(
@@ -126,7 +111,7 @@ mod tests {
 
     #[test]
     fn json_has_every_state_in_order() -> anyhow::Result<()> {
-        let text = output(CalculusArg::C, RuleArg::Dominance, FormatArg::Json)?;
+        let text = output(Calculus::C, CndRule::Dominance, FormatArg::Json)?;
         let value: Value = serde_json::from_str(&text)?;
         let obj = value
             .as_object()
@@ -158,14 +143,14 @@ mod tests {
 
     #[test]
     fn csv_has_header_and_one_line_per_state() -> anyhow::Result<()> {
-        let text = output(CalculusArg::C, RuleArg::Dominance, FormatArg::Csv)?;
+        let text = output(Calculus::C, CndRule::Dominance, FormatArg::Csv)?;
         let lines: Vec<&str> = text.lines().collect();
         assert_eq!(lines.len(), 82);
         assert_eq!(lines[0], "state,count,alpha");
         assert_eq!(lines[1], "----,15,0.066667");
         assert!(lines.contains(&"0000,80,0.012500"));
         assert!(lines.contains(&"-000,27,0.037037"));
-        let cont = output(CalculusArg::C, RuleArg::Continuity, FormatArg::Csv)?;
+        let cont = output(Calculus::C, CndRule::Continuity, FormatArg::Csv)?;
         assert!(cont.lines().any(|l| l == "-000,53,0.018868"));
         Ok(())
     }
@@ -173,20 +158,20 @@ mod tests {
     #[test]
     fn other_calculi_shapes() -> anyhow::Result<()> {
         let b: Value = serde_json::from_str(&output(
-            CalculusArg::B,
-            RuleArg::Dominance,
+            Calculus::B,
+            CndRule::Dominance,
             FormatArg::Json,
         )?)?;
         assert_eq!(b.as_object().map(|o| o.len()), Some(9));
         assert_eq!(b["00"]["count"], 8);
         assert_eq!(b["--"]["count"], 3);
-        let bc = output(CalculusArg::Bc, RuleArg::Dominance, FormatArg::Json)?;
+        let bc = output(Calculus::Bc, CndRule::Dominance, FormatArg::Json)?;
         let keys = keys_in_order(&bc);
         assert_eq!(keys.len(), 90);
         assert_eq!((keys[80].as_str(), keys[81].as_str()), ("++++", "--"));
         let bc: Value = serde_json::from_str(&bc)?;
         assert_eq!(bc["----"]["count"], 19);
-        let c2 = output(CalculusArg::C2, RuleArg::Dominance, FormatArg::Csv)?;
+        let c2 = output(Calculus::C2, CndRule::Dominance, FormatArg::Csv)?;
         assert_eq!(c2.lines().count(), 730);
         assert!(c2.lines().any(|l| l == "------,63,0.015873"));
         assert!(c2.lines().any(|l| l.starts_with("000000,728,")));

@@ -14,33 +14,6 @@ pub mod online;
 pub mod predict;
 pub mod qtc;
 
-use clap::ValueEnum;
-use neurosym_core::qtc::Calculus;
-
-/// `--calculus` values: the short names of the four calculi.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum CalculusArg {
-    /// QTC_B: q1 q2.
-    #[value(alias = "qtc_b")]
-    B,
-    /// QTC_C (= QTC_C1): q1..q4.
-    #[value(alias = "qtc_c")]
-    C,
-    /// QTC_BC: QTC_C within the BC distance, else QTC_B.
-    #[value(alias = "qtc_bc")]
-    Bc,
-    /// QTC_C2: q1..q6.
-    #[value(alias = "qtc_c2")]
-    C2,
-}
-
-impl From<CalculusArg> for Calculus {
-    fn from(c: CalculusArg) -> Self {
-        match c {
-            CalculusArg::B => Calculus::B,
-            CalculusArg::C => Calculus::C,
-            CalculusArg::Bc => Calculus::Bc,
-            CalculusArg::C2 => Calculus::C2,
-        }
-    }
-}
+// The QTC flags (`--calculus`, `--q12`, `--rule`) take the core types themselves
+// (`neurosym_core::qtc::{Calculus, Q12Rule, CndRule}`, `clap::ValueEnum` with its `clap` feature),
+// shared with `neurosym-train`.

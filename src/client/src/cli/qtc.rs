@@ -8,31 +8,20 @@
 use std::io::{BufRead, Write};
 
 use anyhow::Context;
-use clap::{Args, ValueEnum};
+use clap::Args;
 use neurosym_core::qtc::{
-    DEFAULT_ANGLE_THRESHOLD, DEFAULT_BC_DISTANCE, DEFAULT_THRESHOLD, Q12Rule, QtcConfig,
+    Calculus, DEFAULT_ANGLE_THRESHOLD, DEFAULT_BC_DISTANCE, DEFAULT_THRESHOLD, Q12Rule, QtcConfig,
     qtc_sequence,
 };
 use serde::Serialize;
 use serde_json::Value;
-
-use super::CalculusArg;
-
-/// `--q12` values.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Q12Arg {
-    /// Displacement projected on the line k→l (QSRlib double cross); the default.
-    Projection,
-    /// Change of distance to the other agent's previous position.
-    Distance,
-}
 
 /// Arguments of `neurosym qtc`.
 #[derive(Debug, Clone, Args)]
 pub struct QtcArgs {
     /// QTC variant.
     #[arg(long, value_enum)]
-    pub calculus: CalculusArg,
+    pub calculus: Calculus,
     /// Threshold q in metres per step: a projected or lateral displacement (and, for QTC_C2, a
     /// speed difference) must exceed q strictly to count as non-zero.
     #[arg(long, default_value_t = DEFAULT_THRESHOLD, allow_negative_numbers = true)]
@@ -50,20 +39,17 @@ pub struct QtcArgs {
     #[arg(long)]
     pub collapse: bool,
     /// Rule for q1 and q2.
-    #[arg(long = "q12", value_enum, default_value_t = Q12Arg::Projection)]
-    pub q12: Q12Arg,
+    #[arg(long = "q12", value_enum, default_value_t = Q12Rule::Projection)]
+    pub q12: Q12Rule,
 }
 
 impl QtcArgs {
     /// The QTC configuration these arguments select.
     pub fn config(&self) -> QtcConfig {
         QtcConfig {
-            calculus: self.calculus.into(),
+            calculus: self.calculus,
             threshold: self.threshold,
-            q12_rule: match self.q12 {
-                Q12Arg::Projection => Q12Rule::Projection,
-                Q12Arg::Distance => Q12Rule::Distance,
-            },
+            q12_rule: self.q12,
             bc_distance: self.bc_distance,
             angle_threshold: self.angle_threshold,
             collapse: self.collapse,
@@ -293,7 +279,7 @@ mod tests {
         assert!(run(&bad, HEAD_ON.as_bytes(), Vec::new()).is_err());
         assert!(args(&["--calculus", "d"]).is_err());
         assert!(args(&[]).is_err(), "--calculus is required");
-        assert_eq!(args(&["--calculus", "qtc_c2"])?.calculus, CalculusArg::C2);
+        assert_eq!(args(&["--calculus", "qtc_c2"])?.calculus, Calculus::C2);
         Ok(())
     }
 

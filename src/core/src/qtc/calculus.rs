@@ -16,21 +16,29 @@ use super::state::QtcState;
 pub const BC_B_OFFSET: u16 = 81;
 
 /// Which QTC variant to compute (spec §2.3).
+///
+/// With the `clap` feature it is a `clap::ValueEnum` with the short names `b`, `c`, `bc`, `c2`
+/// (the serde names `qtc_b` … are aliases), so every binary's `--calculus`-like flag is this type.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Calculus {
     /// QTC_B: q1 q2 (towards/away), 9 states.
     #[serde(rename = "qtc_b")]
+    #[cfg_attr(feature = "clap", value(alias = "qtc_b"))]
     B,
     /// QTC_C (= QTC_C1): q1..q4, 81 states; the NeuroSyM default.
     #[default]
     #[serde(rename = "qtc_c")]
+    #[cfg_attr(feature = "clap", value(aliases = ["qtc_c", "c1", "qtc_c1"]))]
     C,
     /// QTC_BC: the QTC_C state within `bc_distance` (now samples, `≤`), else the QTC_B state;
     /// 90 states.
     #[serde(rename = "qtc_bc")]
+    #[cfg_attr(feature = "clap", value(alias = "qtc_bc"))]
     Bc,
     /// QTC_C2: q1..q4 plus q5 (relative speed) and q6 (relative angle), 729 states.
     #[serde(rename = "qtc_c2")]
+    #[cfg_attr(feature = "clap", value(alias = "qtc_c2"))]
     C2,
 }
 

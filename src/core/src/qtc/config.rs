@@ -18,8 +18,9 @@ pub const DEFAULT_BC_DISTANCE: f64 = 1.22;
 /// Default angular threshold of q6 in radians (`qtc_angle_threshold`, spec §2.3).
 pub const DEFAULT_ANGLE_THRESHOLD: f64 = 0.0;
 
-/// How q1 and q2 are computed (spec §2.2).
+/// How q1 and q2 are computed (spec §2.2). A `clap::ValueEnum` with the `clap` feature.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Q12Rule {
     /// The double cross: the displacement projected on the line k→l (QSRlib). Default.
@@ -29,8 +30,10 @@ pub enum Q12Rule {
     Distance,
 }
 
-/// Which rules generate the conceptual neighbourhood (spec §3.2, §3.3).
+/// Which rules generate the conceptual neighbourhood (spec §3.2, §3.3). A `clap::ValueEnum` with
+/// the `clap` feature.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum CndRule {
     /// R1 continuity and R2 dominance: N(s) = (2^n − 1) + (3^z − 1). Default.

@@ -1,15 +1,21 @@
 //! DA-RNN and NeuroSyM DA-RNN on the JRDB café scene (spec §8): data, metrics, training and
-//! evaluation behind `neurosym-train train --arch darnn|neurosym-darnn --dataset jrdb-cafe` and
+//! evaluation behind `neurosym-train train darnn --arch darnn|neurosym-darnn` and
 //! `neurosym-train eval --dataset jrdb-cafe`.
 //!
 //! - [`load_cafe`]: the staged `bytes-cafe-2019-02-07_0` CSV → clusters (café objects included) →
 //!   windows → chronological split (spec §8.6).
 //! - [`metrics`]: RMSE, MAE (over every predicted coordinate), ADE, FDE over a whole split.
-//! - [`trainer`]: the training loop with checkpoints that resume bit for bit.
+//! - [`args`]: the arguments of `train darnn`.
+//! - [`trainer`]: [`DarnnTrainer`], the family as a [`crate::learner::Trainable`] (checkpoints
+//!   that resume bit for bit come with the loop).
 //! - [`eval`]: the `eval` report for DA-RNN model files and `cv` on the same windows.
 
+pub mod args;
 pub mod eval;
 pub mod trainer;
+
+pub use args::{DarnnArch, DarnnArgs};
+pub use trainer::DarnnTrainer;
 
 use std::path::Path;
 

@@ -1,16 +1,11 @@
-//! The DA-RNN training loop (spec §8.5): MSE over (B, H, 2), two Adams (encoder `enc.*`, decoder
-//! `dec.*` variables) with lr = lr0 · decay^⌊step / decay_every⌋ (staircase, per batch) and
-//! global-norm clipping per group, batch 5 with the epoch's short last batch dropped, 80 epochs,
-//! TensorFlow's default init from the run's seeded RNG.
-//!
-//! A checkpoint holds both variable groups, both Adam states, the RNG state, the loader's
-//! permutation and position, the iteration, the validation history and the wall time; a run
-//! stopped at any moment and restarted with `--resume` ends with the same model file tensors as an
-//! uninterrupted run (single-threaded CPU). The final model is the last state (as the SGAN trainer).
+//! [`DarnnTrainer`]: DA-RNN / NeuroSyM DA-RNN on the café scene (spec §8.5) as a [`Trainable`]:
+//! MSE over (B, H, 2), two Adams (encoder `enc.*`, decoder `dec.*` variables) with
+//! lr = lr0 · decay^⌊step / decay_every⌋ (staircase, per batch) and global-norm clipping per group,
+//! batch 5 with the epoch's short last batch dropped, 80 epochs, TensorFlow's default init from the
+//! run's seeded RNG. The model file holds the last state (as the SGAN family's).
 
 use std::collections::{BTreeMap, HashMap};
 use std::io::Write;
-use std::path::Path;
 
 use anyhow::{Context, Result, ensure};
 use candle_core::{DType, Device, Tensor};
@@ -18,88 +13,87 @@ use candle_nn::{VarBuilder, VarMap};
 use neurosym_core::cluster::{ClusterConfig, ClusterWindow};
 use neurosym_core::dataset::data_root;
 use neurosym_core::metrics::MetricSummary;
+use neurosym_core::qtc::QtcConfig;
 use neurosym_core::rng::Rng;
 use neurosym_nets::darnn::init::tf_init;
 use neurosym_nets::darnn::{Darnn, DarnnBatch, DarnnConfig, DarnnPredictor};
 use neurosym_nets::loader::predictor_from_bytes;
 use neurosym_nets::model_file::{
-    AlphaMode, FORMAT_VERSION, Manifest, QtcSettings, TrainingInfo, parse_model_file, unix_now,
-    write_model_file,
+    AlphaMode, FORMAT_VERSION, Manifest, QtcSettings, TrainingInfo, parse_model_file,
 };
 use neurosym_nets::optim::{Adam, AdamConfig};
 use neurosym_nets::predictor::Architecture;
 use serde::{Deserialize, Serialize};
 
-use super::{DarnnMetrics, JRDB_CAFE, cafe_objects, load_cafe, metrics};
+use super::args::DarnnArgs;
+use super::{CafeData, DarnnMetrics, JRDB_CAFE, cafe_objects, load_cafe, metrics};
 use crate::batch::Loader;
-use crate::checkpoint::{
-    self, RunFiles, WallClock, due, model_name, named_vars, progress_bar, tensors_with_prefix,
-};
-use crate::trainer::{TrainArgs, TrainOutcome, qtc_config};
-
-const CHECKPOINT_KEY: &str = "neurosym.darnn-checkpoint";
+use crate::checkpoint::{named_vars, restore_vars, tensors_with_prefix};
+use crate::learner::{FinishedRun, Trainable, source_revision};
 
 /// Windows per forward when evaluating.
 const EVAL_CHUNK: usize = 512;
 
+/// One validation record.
 #[derive(Debug, Clone, Serialize, Deserialize)]
-struct ValRecord {
-    iteration: u64,
-    epoch: u64,
-    lr: f64,
-    train_loss: f64,
-    val: DarnnMetrics,
+pub struct ValRecord {
+    /// Iterations done.
+    pub iteration: u64,
+    /// The loader's epoch.
+    pub epoch: u64,
+    /// The last step's learning rate.
+    pub lr: f64,
+    /// The last step's training loss.
+    pub train_loss: f64,
+    /// Validation metrics.
+    pub val: DarnnMetrics,
 }
 
+/// The losses of one step.
+#[derive(Debug, Clone, Copy)]
+pub struct StepLosses {
+    /// The step's learning rate.
+    pub lr: f64,
+    /// The step's MSE.
+    pub train_loss: f64,
+}
+
+/// DA-RNN's checkpoint metadata beside the loop's.
 #[derive(Debug, Clone, Serialize, Deserialize)]
-struct CheckpointMeta {
-    args: serde_json::Value,
-    iteration: u64,
-    rng: [u64; 4],
-    loader: Loader,
+pub struct DarnnMeta {
     opt_enc_steps: u64,
     opt_dec_steps: u64,
-    history: Vec<ValRecord>,
-    elapsed_s: f64,
 }
 
-/// Whether `--arch` names a DA-RNN architecture.
-pub fn is_darnn_arch(arch: &str) -> bool {
-    matches!(arch, "darnn" | "neurosym-darnn")
+/// A DA-RNN run: arguments, café windows, network and optimisers.
+pub struct DarnnTrainer {
+    args: DarnnArgs,
+    cfg: DarnnConfig,
+    qtc: QtcConfig,
+    data: CafeData,
+    iterations: u64,
+    per_epoch: u64,
+    vm: VarMap,
+    net: Darnn,
+    opt_enc: Adam,
+    opt_dec: Adam,
 }
 
 /// The model configuration of a run.
-pub fn model_config(args: &TrainArgs) -> Result<DarnnConfig> {
-    let arch: Architecture = args.arch.parse()?;
+pub fn model_config(args: &DarnnArgs) -> Result<DarnnConfig> {
     let cfg = DarnnConfig {
-        n_star: args.darnn_n_star,
-        obs_len: args.darnn_obs_len,
+        n_star: args.n_star,
+        obs_len: args.obs_len,
         pred_len: args.pred_len,
-        enc_hidden: args.darnn_hidden,
-        dec_hidden: args.darnn_hidden,
-        input_attention: !args.darnn_no_input_attention,
-        alpha_scaling: arch == Architecture::NeurosymDarnn,
-        radius: args.darnn_radius,
+        enc_hidden: args.hidden,
+        dec_hidden: args.hidden,
+        input_attention: !args.no_input_attention,
+        alpha_scaling: args.arch.architecture() == Architecture::NeurosymDarnn,
+        radius: args.radius,
         static_objects: cafe_objects(),
     };
     cfg.validate()?;
     Ok(cfg)
-}
-
-/// The arguments that define a run (checked on resume).
-fn run_args(args: &TrainArgs) -> serde_json::Value {
-    serde_json::json!({
-        "arch": args.arch, "dataset": args.dataset, "pred_len": args.pred_len, "seed": args.seed,
-        "iterations": args.iterations, "qtc_calculus": args.qtc_calculus,
-        "qtc_threshold": args.qtc_threshold, "cnd_rule": args.cnd_rule, "q12": args.q12,
-        "val_every": args.val_every, "checkpoint_every": args.checkpoint_every,
-        "max_windows": args.max_windows, "final_eval": args.final_eval,
-        "batch_size": args.darnn_batch_size, "epochs": args.darnn_epochs, "lr": args.darnn_lr,
-        "lr_decay": args.darnn_lr_decay, "decay_every": args.darnn_decay_every,
-        "clip": args.darnn_clip, "hidden": args.darnn_hidden,
-        "no_input_attention": args.darnn_no_input_attention, "radius": args.darnn_radius,
-        "n_star": args.darnn_n_star, "obs_len": args.darnn_obs_len,
-    })
 }
 
 /// Predictions of `net` for `windows`, (windows, H, 2) row-major.
@@ -112,11 +106,6 @@ pub fn predict(net: &Darnn, windows: &[&ClusterWindow], h: usize) -> Result<Vec<
     Ok(out)
 }
 
-fn lr_at(args: &TrainArgs, iteration: u64) -> f64 {
-    let k = (iteration / args.darnn_decay_every.max(1)) as i32;
-    args.darnn_lr * args.darnn_lr_decay.powi(k)
-}
-
 /// A full batch: the loader's short last batch of an epoch is dropped (TF `drop_remainder`).
 fn next_full_batch(loader: &mut Loader, rng: &mut Rng) -> Vec<usize> {
     loop {
@@ -127,31 +116,121 @@ fn next_full_batch(loader: &mut Loader, rng: &mut Rng) -> Vec<usize> {
     }
 }
 
-fn save_checkpoint(
-    path: &Path,
-    vm: &VarMap,
-    opts: [&Adam; 2],
-    meta: &CheckpointMeta,
-) -> Result<()> {
-    let mut all = tensors_with_prefix(&named_vars(vm, "")?, "var.");
-    all.extend(opts[0].state_tensors("opt_enc."));
-    all.extend(opts[1].state_tensors("opt_dec."));
-    checkpoint::write_checkpoint(path, CHECKPOINT_KEY, &all, meta)
+fn check_args(args: &DarnnArgs) -> Result<()> {
+    ensure!(
+        args.dataset == JRDB_CAFE,
+        "DA-RNN trains on --dataset {JRDB_CAFE}, not {:?}",
+        args.dataset
+    );
+    ensure!(args.batch_size > 0, "--batch-size must be positive");
+    ensure!(
+        args.lr > 0.0 && args.lr_decay > 0.0 && args.clip >= 0.0,
+        "--lr and --lr-decay must be > 0, --clip >= 0"
+    );
+    Ok(())
 }
 
-fn load_checkpoint(
-    path: &Path,
-    vm: &VarMap,
-    opt_enc: &mut Adam,
-    opt_dec: &mut Adam,
-) -> Result<CheckpointMeta> {
-    let (meta, tensors): (CheckpointMeta, _) = checkpoint::read_checkpoint(path, CHECKPOINT_KEY)?;
-    checkpoint::restore_vars(&tensors, "var.", named_vars(vm, "")?)?;
-    opt_enc.load_state("opt_enc.", &tensors, meta.opt_enc_steps)?;
-    opt_dec.load_state("opt_dec.", &tensors, meta.opt_dec_steps)?;
-    Ok(meta)
+/// The café windows of a run, at most `--max-windows` per split.
+fn load_data(args: &DarnnArgs, cfg: &DarnnConfig, qtc: &QtcConfig) -> Result<CafeData> {
+    let root = data_root(args.run.data_root.as_deref());
+    let cluster = ClusterConfig {
+        radius: cfg.radius,
+        n_star: cfg.n_star,
+    };
+    let mut data = load_cafe(&root, cluster, qtc, cfg.obs_len, cfg.pred_len)?;
+    if let Some(m) = args.run.max_windows {
+        data.splits.train.truncate(m);
+        data.splits.val.truncate(m);
+        data.splits.test.truncate(m);
+    }
+    ensure!(
+        !data.splits.train.is_empty() && !data.splits.val.is_empty(),
+        "empty training or validation split"
+    );
+    Ok(data)
 }
 
+impl DarnnTrainer {
+    /// Loads the café windows of `args` and builds the network with TF's init drawn from `rng` (the
+    /// run's RNG, which then goes on to the training loop).
+    pub fn new(args: &DarnnArgs, rng: &mut Rng) -> Result<Self> {
+        check_args(args)?;
+        let cfg = model_config(args)?;
+        let qtc = args.qtc.config()?;
+        let data = load_data(args, &cfg, &qtc)?;
+        let per_epoch = (data.splits.train.len() / args.batch_size).max(1) as u64;
+        let iterations = args
+            .run
+            .iterations
+            .unwrap_or((args.epochs * per_epoch as f64) as u64);
+        ensure!(iterations > 0, "zero iterations");
+        let vm = VarMap::new();
+        let net = Darnn::new(&cfg, VarBuilder::from_varmap(&vm, DType::F32, &Device::Cpu))?;
+        tf_init(&vm, rng)?;
+        let adam = AdamConfig {
+            lr: args.lr,
+            ..AdamConfig::default()
+        };
+        let opt_enc = Adam::new(named_vars(&vm, "enc.")?, adam)?;
+        let opt_dec = Adam::new(named_vars(&vm, "dec.")?, adam)?;
+        Ok(Self {
+            args: args.clone(),
+            cfg,
+            qtc,
+            data,
+            iterations,
+            per_epoch,
+            vm,
+            net,
+            opt_enc,
+            opt_dec,
+        })
+    }
+
+    /// The staircase learning rate of iteration `iteration`.
+    fn lr_at(&self, iteration: u64) -> f64 {
+        let k = (iteration / self.args.decay_every.max(1)) as i32;
+        self.args.lr * self.args.lr_decay.powi(k)
+    }
+
+    /// The manifest's training recipe, with the validation history.
+    fn recipe(&self, history: &[ValRecord]) -> Result<BTreeMap<String, serde_json::Value>> {
+        let a = &self.args;
+        let mut recipe = BTreeMap::new();
+        for (k, v) in [
+            ("batch_size", serde_json::json!(a.batch_size)),
+            ("epochs", serde_json::json!(a.epochs)),
+            ("lr", serde_json::json!(a.lr)),
+            ("lr_decay", serde_json::json!(a.lr_decay)),
+            ("decay_every", serde_json::json!(a.decay_every)),
+            ("clip_per_group", serde_json::json!(a.clip)),
+            (
+                "optimiser",
+                serde_json::json!("two Adams (enc., dec.), torch semantics, no weight decay"),
+            ),
+            ("loss", serde_json::json!("MSE over (B, H, 2)")),
+            (
+                "init",
+                serde_json::json!(
+                    "TF defaults: Glorot-uniform kernels, zero biases, forget bias 1"
+                ),
+            ),
+            (
+                "split",
+                serde_json::json!(
+                    "chronological per cluster: first 80 % train, next 10 % val, last 10 % test"
+                ),
+            ),
+            ("final_state", serde_json::json!("last")),
+            ("val_history", serde_json::to_value(history)?),
+        ] {
+            recipe.insert(k.to_string(), v);
+        }
+        Ok(recipe)
+    }
+}
+
+/// The manifest's metric summary of DA-RNN metrics (no spread measures).
 fn summary(m: &DarnnMetrics) -> MetricSummary {
     MetricSummary {
         ade: m.ade,
@@ -163,247 +242,176 @@ fn summary(m: &DarnnMetrics) -> MetricSummary {
     }
 }
 
-/// Runs (or resumes) a DA-RNN training run on the café scene and writes the model file.
-pub fn train(args: &TrainArgs) -> Result<TrainOutcome> {
-    ensure!(
-        is_darnn_arch(&args.arch),
-        "--arch {:?} is not a DA-RNN",
-        args.arch
-    );
-    ensure!(
-        args.dataset == JRDB_CAFE,
-        "--arch {} trains on --dataset {JRDB_CAFE}, not {:?}",
-        args.arch,
-        args.dataset
-    );
-    ensure!(
-        args.darnn_batch_size > 0 && args.val_every > 0 && args.checkpoint_every > 0,
-        "--darnn-batch-size, --val-every and --checkpoint-every must be positive"
-    );
-    ensure!(
-        args.darnn_lr > 0.0 && args.darnn_lr_decay > 0.0 && args.darnn_clip >= 0.0,
-        "--darnn-lr and --darnn-lr-decay must be > 0, --darnn-clip >= 0"
-    );
-    let arch: Architecture = args.arch.parse()?;
-    let cfg = model_config(args)?;
-    let qtc = qtc_config(args)?;
-    let (t, h) = (cfg.obs_len, cfg.pred_len);
-    let root = data_root(args.data_root.as_deref());
-    let data = load_cafe(
-        &root,
-        ClusterConfig {
-            radius: cfg.radius,
-            n_star: cfg.n_star,
-        },
-        &qtc,
-        t,
-        h,
-    )?;
-    let mut splits = data.splits;
-    if let Some(m) = args.max_windows {
-        splits.train.truncate(m);
-        splits.val.truncate(m);
-        splits.test.truncate(m);
-    }
-    ensure!(
-        !splits.train.is_empty() && !splits.val.is_empty(),
-        "empty training or validation split"
-    );
+impl Trainable for DarnnTrainer {
+    const CHECKPOINT_KEY: &'static str = "neurosym.darnn-checkpoint";
+    type Losses = StepLosses;
+    type Record = ValRecord;
+    type Meta = DarnnMeta;
 
-    let mut run = RunFiles::open(args)?;
-    let args_json = run_args(args);
-
-    let batch_size = args.darnn_batch_size;
-    let per_epoch = (splits.train.len() / batch_size).max(1) as u64;
-    let iterations = args
-        .iterations
-        .unwrap_or((args.darnn_epochs * per_epoch as f64) as u64);
-    ensure!(iterations > 0, "zero iterations");
-
-    // Model, TF init from the run RNG, one optimiser per group.
-    let dev = Device::Cpu;
-    let mut rng = Rng::new(args.seed);
-    let vm = VarMap::new();
-    let net = Darnn::new(&cfg, VarBuilder::from_varmap(&vm, DType::F32, &dev))?;
-    tf_init(&vm, &mut rng)?;
-    let adam = AdamConfig {
-        lr: args.darnn_lr,
-        ..AdamConfig::default()
-    };
-    let mut opt_enc = Adam::new(named_vars(&vm, "enc.")?, adam)?;
-    let mut opt_dec = Adam::new(named_vars(&vm, "dec.")?, adam)?;
-    let mut meta = CheckpointMeta {
-        args: args_json.clone(),
-        iteration: 0,
-        rng: rng.state(),
-        loader: Loader::new(splits.train.len(), batch_size),
-        opt_enc_steps: 0,
-        opt_dec_steps: 0,
-        history: Vec::new(),
-        elapsed_s: 0.0,
-    };
-    if run.resuming(args)? {
-        let saved = load_checkpoint(&run.checkpoint, &vm, &mut opt_enc, &mut opt_dec)?;
-        run.ensure_same_args(&saved.args, &args_json)?;
-        rng = Rng::from_state(saved.rng);
-        meta = saved;
-        writeln!(run.log, "resumed at iteration {}", meta.iteration)?;
-    } else {
-        writeln!(
-            run.log,
-            "start: {} centres; {} windows train, {} val, {} test; {iterations} iterations ({per_epoch} per epoch); args {}",
-            data.centres,
-            splits.train.len(),
-            splits.val.len(),
-            splits.test.len(),
-            args_json
-        )?;
+    /// Every argument but the output paths (which DA-RNN checkpoints have never compared).
+    fn run_args(&self) -> Result<serde_json::Value> {
+        let mut v = serde_json::to_value(&self.args)?;
+        if let Some(map) = v.as_object_mut() {
+            map.remove("out");
+            map.remove("run_dir");
+        }
+        Ok(v)
     }
 
-    let bar = progress_bar(args, iterations, meta.iteration);
-    let clock = WallClock::start(meta.elapsed_s);
-    let val_refs: Vec<&ClusterWindow> = splits.val.iter().collect();
-    let clip = (args.darnn_clip > 0.0).then_some(args.darnn_clip);
-    while meta.iteration < iterations {
-        let lr = lr_at(args, meta.iteration);
-        opt_enc.set_lr(lr);
-        opt_dec.set_lr(lr);
-        let idx = next_full_batch(&mut meta.loader, &mut rng);
-        let windows: Vec<&ClusterWindow> = idx.iter().map(|&i| &splits.train[i]).collect();
-        let b = DarnnBatch::from_windows(&windows, &cfg, &dev)?;
+    fn iterations(&self) -> u64 {
+        self.iterations
+    }
+
+    fn loader(&self) -> Loader {
+        Loader::new(self.data.splits.train.len(), self.args.batch_size)
+    }
+
+    fn describe(&self) -> String {
+        let s = &self.data.splits;
+        format!(
+            "{} centres; {} windows train, {} val, {} test; {} iterations ({} per epoch)",
+            self.data.centres,
+            s.train.len(),
+            s.val.len(),
+            s.test.len(),
+            self.iterations,
+            self.per_epoch
+        )
+    }
+
+    fn step(&mut self, iteration: u64, loader: &mut Loader, rng: &mut Rng) -> Result<StepLosses> {
+        let lr = self.lr_at(iteration);
+        self.opt_enc.set_lr(lr);
+        self.opt_dec.set_lr(lr);
+        let idx = next_full_batch(loader, rng);
+        let windows: Vec<&ClusterWindow> =
+            idx.iter().map(|&i| &self.data.splits.train[i]).collect();
+        let b = DarnnBatch::from_windows(&windows, &self.cfg, &Device::Cpu)?;
         let target = b
             .target
             .clone()
             .context("training windows without targets")?;
         // (B, H, 2) -> MSE
-        let pred = net.forward(&b, h)?.pred;
+        let pred = self.net.forward(&b, self.cfg.pred_len)?.pred;
         let loss = (pred - target)?.sqr()?.mean_all()?;
         let train_loss = loss.to_scalar::<f32>()? as f64;
         ensure!(
             train_loss.is_finite(),
             "loss diverged at iteration {}",
-            meta.iteration + 1
+            iteration + 1
         );
         let grads = loss.backward()?;
-        opt_enc.step(&grads, clip)?;
-        opt_dec.step(&grads, clip)?;
-        meta.iteration += 1;
-        bar.inc(1);
-        if due(meta.iteration, args.val_every, iterations) {
-            let val = metrics(&predict(&net, &val_refs, h)?, &val_refs, h)?;
-            let rec = ValRecord {
-                iteration: meta.iteration,
-                epoch: meta.loader.epoch,
-                lr,
-                train_loss,
-                val,
-            };
-            bar.set_message(format!("val RMSE {:.3} ADE {:.3}", val.rmse, val.ade));
-            writeln!(run.log, "{}", serde_json::to_string(&rec)?)?;
-            meta.history.push(rec);
-        }
-        if due(meta.iteration, args.checkpoint_every, iterations) {
-            meta.rng = rng.state();
-            meta.opt_enc_steps = opt_enc.steps();
-            meta.opt_dec_steps = opt_dec.steps();
-            meta.elapsed_s = clock.seconds();
-            save_checkpoint(&run.checkpoint, &vm, [&opt_enc, &opt_dec], &meta)?;
-            run.stop_if_asked(args, meta.iteration, &bar)?;
-        }
+        let clip = (self.args.clip > 0.0).then_some(self.args.clip);
+        self.opt_enc.step(&grads, clip)?;
+        self.opt_dec.step(&grads, clip)?;
+        Ok(StepLosses { lr, train_loss })
     }
-    let seconds = run.finish(&bar, &clock, iterations, 4)?;
 
-    // The model file.
-    let created_at = unix_now();
-    let name = model_name(&args.out);
-    let settings = (arch == Architecture::NeurosymDarnn).then_some(QtcSettings {
-        config: qtc,
-        alpha_mode: AlphaMode::Cnd,
-        alpha_constant: None,
-    });
-    let mut recipe = BTreeMap::new();
-    for (k, v) in [
-        ("batch_size", serde_json::json!(batch_size)),
-        ("epochs", serde_json::json!(args.darnn_epochs)),
-        ("lr", serde_json::json!(args.darnn_lr)),
-        ("lr_decay", serde_json::json!(args.darnn_lr_decay)),
-        ("decay_every", serde_json::json!(args.darnn_decay_every)),
-        ("clip_per_group", serde_json::json!(args.darnn_clip)),
-        (
-            "optimiser",
-            serde_json::json!("two Adams (enc., dec.), torch semantics, no weight decay"),
-        ),
-        ("loss", serde_json::json!("MSE over (B, H, 2)")),
-        (
-            "init",
-            serde_json::json!("TF defaults: Glorot-uniform kernels, zero biases, forget bias 1"),
-        ),
-        (
-            "split",
-            serde_json::json!(
-                "chronological per cluster: first 80 % train, next 10 % val, last 10 % test"
-            ),
-        ),
-        ("final_state", serde_json::json!("last")),
-        ("val_history", serde_json::to_value(&meta.history)?),
-    ] {
-        recipe.insert(k.to_string(), v);
+    fn validate(&mut self, iteration: u64, epoch: u64, last: &StepLosses) -> Result<ValRecord> {
+        let h = self.cfg.pred_len;
+        let val: Vec<&ClusterWindow> = self.data.splits.val.iter().collect();
+        let val = metrics(&predict(&self.net, &val, h)?, &val, h)?;
+        Ok(ValRecord {
+            iteration,
+            epoch,
+            lr: last.lr,
+            train_loss: last.train_loss,
+            val,
+        })
     }
-    let mut manifest = Manifest {
-        format_version: FORMAT_VERSION,
-        name: name.clone(),
-        version: format!("{}-s{}", created_at as u64, args.seed),
-        architecture: arch,
-        config: serde_json::to_value(&cfg)?,
-        time_step: neurosym_core::dataset::jrdb::JRDB_TIME_STEP,
-        obs_len: t,
-        pred_len: h,
-        qtc: settings,
-        training: Some(TrainingInfo {
-            data: format!(
-                "jrdb/bytes-cafe-2019-02-07_0 (2.5 Hz), {} centres, clusters radius {} m, n* {}, café objects",
-                data.centres, cfg.radius, cfg.n_star
-            ),
-            train_scenes: vec![JRDB_CAFE.to_string()],
-            train_windows: splits.train.len(),
-            seed: args.seed,
-            iterations,
-            batch_size,
-            seconds,
-            recipe,
-        }),
-        metrics: BTreeMap::new(),
-        created_at,
-        source_revision: crate::checkpoint::source_revision(),
-    };
-    let tensors: HashMap<String, Tensor> = tensors_with_prefix(&named_vars(&vm, "")?, "");
-    // Final metrics through the model file: written, loaded back (with the warm-up check), and
-    // evaluated by the loaded predictor's network.
-    let bytes = run.probe_model_file(&manifest, &tensors)?;
-    predictor_from_bytes(&name, &bytes)?;
-    let file = parse_model_file(&bytes)?;
-    let loaded = DarnnPredictor::from_manifest(&name, &file.manifest, file.tensors)?;
-    let mut out_metrics = BTreeMap::new();
-    let wanted: Vec<&str> = args.final_eval.split(',').map(str::trim).collect();
-    for (split, windows) in [("val", &splits.val), ("test", &splits.test)] {
-        if wanted.contains(&split) && !windows.is_empty() {
-            let refs: Vec<&ClusterWindow> = windows.iter().collect();
-            let m = metrics(&loaded.predict_windows(&refs, h)?, &refs, h)?;
-            writeln!(run.log, "final {split}: {}", serde_json::to_string(&m)?)?;
-            if let Some(tr) = manifest.training.as_mut() {
-                tr.recipe
-                    .insert(format!("final_{split}"), serde_json::to_value(m)?);
+
+    fn progress_message(record: &ValRecord) -> String {
+        format!("val RMSE {:.3} ADE {:.3}", record.val.rmse, record.val.ade)
+    }
+
+    fn state(&mut self) -> Result<(HashMap<String, Tensor>, DarnnMeta)> {
+        let mut all = tensors_with_prefix(&named_vars(&self.vm, "")?, "var.");
+        all.extend(self.opt_enc.state_tensors("opt_enc."));
+        all.extend(self.opt_dec.state_tensors("opt_dec."));
+        let meta = DarnnMeta {
+            opt_enc_steps: self.opt_enc.steps(),
+            opt_dec_steps: self.opt_dec.steps(),
+        };
+        Ok((all, meta))
+    }
+
+    fn restore(&mut self, tensors: &HashMap<String, Tensor>, meta: &DarnnMeta) -> Result<()> {
+        restore_vars(tensors, "var.", named_vars(&self.vm, "")?)?;
+        self.opt_enc
+            .load_state("opt_enc.", tensors, meta.opt_enc_steps)?;
+        self.opt_dec
+            .load_state("opt_dec.", tensors, meta.opt_dec_steps)?;
+        Ok(())
+    }
+
+    fn model_file(
+        &mut self,
+        run: &FinishedRun<'_, ValRecord>,
+    ) -> Result<(Manifest, HashMap<String, Tensor>)> {
+        let arch = self.args.arch.architecture();
+        let qtc = (arch == Architecture::NeurosymDarnn).then_some(QtcSettings {
+            config: self.qtc,
+            alpha_mode: AlphaMode::Cnd,
+            alpha_constant: None,
+        });
+        let manifest = Manifest {
+            format_version: FORMAT_VERSION,
+            name: run.name.clone(),
+            version: format!("{}-s{}", run.created_at as u64, self.args.run.seed),
+            architecture: arch,
+            config: serde_json::to_value(&self.cfg)?,
+            time_step: neurosym_core::dataset::jrdb::JRDB_TIME_STEP,
+            obs_len: self.cfg.obs_len,
+            pred_len: self.cfg.pred_len,
+            qtc,
+            training: Some(TrainingInfo {
+                data: format!(
+                    "jrdb/bytes-cafe-2019-02-07_0 (2.5 Hz), {} centres, clusters radius {} m, n* {}, café objects",
+                    self.data.centres, self.cfg.radius, self.cfg.n_star
+                ),
+                train_scenes: vec![JRDB_CAFE.to_string()],
+                train_windows: self.data.splits.train.len(),
+                seed: self.args.run.seed,
+                iterations: run.iterations,
+                batch_size: self.args.batch_size,
+                seconds: run.seconds,
+                recipe: self.recipe(run.history)?,
+            }),
+            metrics: BTreeMap::new(),
+            created_at: run.created_at,
+            source_revision: source_revision(),
+        };
+        let tensors = tensors_with_prefix(&named_vars(&self.vm, "")?, "");
+        Ok((manifest, tensors))
+    }
+
+    /// Through the model file: loaded back (with the warm-up check) and evaluated by the loaded
+    /// predictor's network; each split's metrics also go into the recipe as `final_<split>`.
+    fn evaluate_final(
+        &self,
+        bytes: &[u8],
+        manifest: &mut Manifest,
+        log: &mut dyn Write,
+    ) -> Result<()> {
+        predictor_from_bytes(&manifest.name, bytes)?;
+        let file = parse_model_file(bytes)?;
+        let loaded = DarnnPredictor::from_manifest(&manifest.name, &file.manifest, file.tensors)?;
+        let h = self.cfg.pred_len;
+        for (split, windows) in [
+            ("val", &self.data.splits.val),
+            ("test", &self.data.splits.test),
+        ] {
+            if self.args.run.final_eval.includes(split) && !windows.is_empty() {
+                let refs: Vec<&ClusterWindow> = windows.iter().collect();
+                let m = metrics(&loaded.predict_windows(&refs, h)?, &refs, h)?;
+                writeln!(log, "final {split}: {}", serde_json::to_string(&m)?)?;
+                if let Some(tr) = manifest.training.as_mut() {
+                    tr.recipe
+                        .insert(format!("final_{split}"), serde_json::to_value(m)?);
+                }
+                manifest.metrics.insert(split.to_string(), summary(&m));
             }
-            out_metrics.insert(split.to_string(), summary(&m));
         }
+        Ok(())
     }
-    manifest.metrics = out_metrics.clone();
-    write_model_file(&args.out, &manifest, &tensors)?;
-    writeln!(run.log, "wrote {}", args.out.display())?;
-    Ok(TrainOutcome {
-        out: args.out.clone(),
-        iterations,
-        seconds,
-        metrics: out_metrics,
-    })
 }

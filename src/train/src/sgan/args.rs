@@ -1,0 +1,86 @@
+//! `neurosym-train train sgan`: the arguments of an SGAN-family run (SGAN-20VP-20's recipe by
+//! default) and the architecture variants.
+
+use clap::{Args, ValueEnum};
+use neurosym_nets::model_file::AlphaMode;
+use neurosym_nets::predictor::Architecture;
+use serde::Serialize;
+
+use crate::qtc_args::QtcArgs;
+use crate::run_args::RunArgs;
+
+/// The SGAN-family architectures (`--arch`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SganArch {
+    /// Social GAN (SGAN-20VP-20's generator), no QTC.
+    Sgan,
+    /// NeuroSyM-SGAN: the intended pooling of spec §5.2, neighbours weighted by QTC alpha.
+    NeurosymSgan,
+    /// The ablation: every neighbour weight at t ≥ 1 is one constant (--alpha-constant).
+    NeurosymSganConst,
+}
+
+impl SganArch {
+    /// The model file's architecture and how its pair weights are made.
+    pub fn architecture(self) -> (Architecture, AlphaMode) {
+        match self {
+            SganArch::Sgan => (Architecture::Sgan, AlphaMode::None),
+            SganArch::NeurosymSgan => (Architecture::NeurosymSgan, AlphaMode::Cnd),
+            SganArch::NeurosymSganConst => (Architecture::NeurosymSganConst, AlphaMode::Constant),
+        }
+    }
+}
+
+/// Arguments of `neurosym-train train sgan`.
+///
+/// Serialised (the fields not marked `skip` in [`RunArgs`]), they are the arguments a checkpoint
+/// records and `--resume` compares.
+#[derive(Debug, Clone, Args, Serialize)]
+pub struct SganArgs {
+    /// Architecture.
+    #[arg(long, value_enum, default_value_t = SganArch::NeurosymSgan)]
+    pub arch: SganArch,
+    /// Held-out scene (train on the other four, leave-one-out), or `all` (train on the union of the
+    /// five train splits, validate on the union of the val splits; no test split).
+    #[arg(long)]
+    pub dataset: String,
+    /// Predicted steps (8 or 12).
+    #[arg(long, default_value_t = 12)]
+    pub pred_len: usize,
+    /// Epochs, used when --iterations is absent: iterations = int(epochs × train scenes / batch).
+    #[arg(long, default_value_t = 200.0)]
+    pub epochs: f64,
+    /// Scenes per batch.
+    #[arg(long, default_value_t = 64)]
+    pub batch_size: usize,
+    /// Constant weight of neurosym-sgan-const (default: mean neighbour alpha over the training set).
+    #[arg(long)]
+    pub alpha_constant: Option<f32>,
+    /// Generator learning rate.
+    #[arg(long, default_value_t = 1e-4)]
+    pub g_lr: f64,
+    /// Discriminator learning rate.
+    #[arg(long, default_value_t = 1e-3)]
+    pub d_lr: f64,
+    /// Generator gradient-norm clip (0 = off).
+    #[arg(long, default_value_t = 2.0)]
+    pub clip_g: f64,
+    /// Samples of the variety loss.
+    #[arg(long, default_value_t = 20)]
+    pub best_k: usize,
+    /// Weight of the variety (L2) loss.
+    #[arg(long, default_value_t = 1.0)]
+    pub l2_weight: f64,
+    /// Samples of the final evaluation (best of N, scene protocol).
+    #[arg(long, default_value_t = 20)]
+    pub eval_samples: usize,
+    /// QTC settings of the alpha weights.
+    #[command(flatten)]
+    #[serde(flatten)]
+    pub qtc: QtcArgs,
+    /// Seed, budget, checkpoints, output.
+    #[command(flatten)]
+    #[serde(flatten)]
+    pub run: RunArgs,
+}
