@@ -88,6 +88,7 @@ struct Buffers {
     dmid: Vec<f32>,
     dctx_in: Vec<f32>,
     d_enc_h: Vec<f32>,
+    dpool: Vec<f32>,
     loss_sk: Vec<f64>,
 }
 
@@ -307,9 +308,10 @@ impl FastGeneratorStep {
         }
         if p.pool.is_some() {
             let bott = p.ctx1.inp - he;
-            let dpool: Vec<f32> = (0..n)
-                .flat_map(|a| dctx_in[a * p.ctx1.inp + he..][..bott].iter().copied())
-                .collect();
+            let dpool = buf(&mut b.dpool, n * bott);
+            for a in 0..n {
+                dpool[a * bott..][..bott].copy_from_slice(&dctx_in[a * p.ctx1.inp + he..][..bott]);
+            }
             let inp = PoolInput {
                 sizes: batch.sizes,
                 obs_abs: batch.obs_abs,

@@ -37,8 +37,11 @@ pub(super) struct PoolScratch {
     pre: Vec<f32>,
     dpre2: Vec<f32>,
     dx: Vec<f32>,
+    x: Vec<f32>,
     w1h: Vec<f32>,
+    w1h_t: Vec<f32>,
     dw1h: Vec<f32>,
+    nbs: Vec<usize>,
 }
 
 /// Where each agent's scene starts: `(first agent, agents, first pair row)`.
@@ -142,7 +145,7 @@ pub(super) fn backward(
     for o in 0..hid {
         w1h[o * he..][..he].copy_from_slice(&pool.l1.w[o * pool.l1.inp + e0..][..he]);
     }
-    let mut w1h_t = vec![0f32; he * hid];
+    let w1h_t = buf(&mut s.w1h_t, he * hid);
     for o in 0..hid {
         for i in 0..he {
             w1h_t[i * hid + o] = w1h[o * he + i];
@@ -152,7 +155,7 @@ pub(super) fn backward(
     for row in hw.chunks_exact_mut(hid) {
         row.copy_from_slice(&pool.l1.b);
     }
-    gemm_acc(inp.enc_h, n, he, &w1h_t, hid, hw);
+    gemm_acc(inp.enc_h, n, he, w1h_t, hid, hw);
     let vt = buf(&mut s.vt, k3 * hid);
     factor_vt(pool, vt);
     let dvt = buf(&mut s.dvt, k3 * hid);
@@ -168,7 +171,9 @@ pub(super) fn backward(
             end += 1;
         }
         // The ego's distinct maximal neighbours and their output gradients.
-        let mut nbs: Vec<usize> = active[e..end].iter().map(|a| a.1 as usize).collect();
+        let nbs = &mut s.nbs;
+        nbs.clear();
+        nbs.extend(active[e..end].iter().map(|a| a.1 as usize));
         nbs.sort_unstable();
         nbs.dedup();
         let m = nbs.len();
@@ -188,8 +193,11 @@ pub(super) fn backward(
             pre[r * hid..][..hid].copy_from_slice(&hw[nb * hid..][..hid]);
         }
         gemm_acc(u, m, k3, vt, hid, pre);
-        let x: Vec<f32> = pre.iter().map(|v| v.max(0.0)).collect();
-        gemm_tn_acc(dpre2, bott, m, &x, hid, &mut gpool.l2.w);
+        let x = buf(&mut s.x, m * hid);
+        for (o, &v) in x.iter_mut().zip(pre.iter()) {
+            *o = v.max(0.0);
+        }
+        gemm_tn_acc(dpre2, bott, m, x, hid, &mut gpool.l2.w);
         add_col_sums(dpre2, &mut gpool.l2.b);
         let dx = buf(&mut s.dx, m * hid);
         dx.fill(0.0);
