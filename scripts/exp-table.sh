@@ -15,8 +15,9 @@ line() { # model-label arch scene pred seed json-on-stdin
 for pred in ${PREDS:-12 8}; do
   for scene in eth hotel univ zara1 zara2; do
     "$bin" eval --model cv --dataset "$scene" --pred-len "$pred" --samples 1 --format json | line cv cv "$scene" "$pred" 0
+    # CV-S with Schöller's spread (25°, no speed spread), as in the table; eval's default is the tuned one.
     "$bin" eval --model cv --dataset "$scene" --pred-len "$pred" --samples 20 --protocol scene --seed 0 \
-      --format json | line cv-s cv-s "$scene" "$pred" 0
+      --cv-angle-std 25 --cv-speed-std 0 --format json | line cv-s cv-s "$scene" "$pred" 0
     for f in runs/exp/"${scene}_${pred}"_*_s*.safetensors; do
       [[ -f "$f" ]] || continue
       stem=$(basename "$f" .safetensors)          # e.g. zara1_12_neurosym-sgan_s0

@@ -2,32 +2,62 @@
 //!
 //! Deterministic (one sample): the last observed displacement `v = p[T_obs−1] − p[T_obs−2]` is
 //! repeated, `p̂[T_obs−1+k] = p[T_obs−1] + k·v` (Schöller et al. 2020, "CVM"). Sampled (K > 1
-//! samples, "CVM-S"): every sample rotates `v` by an angle θ ~ N(0, σ²), σ = 25° by default, drawn
-//! independently per agent and sample from the caller's seeded [`Rng`] (order: sample-major, then
-//! agent). A single-point history has `v = 0` (the agent stays put).
+//! samples, "CV-S"): every sample rotates `v` by an angle θ ~ N(0, σ_θ²) and scales it by a speed
+//! factor `max(0, f)`, f ~ N(1, σ_s²), both drawn independently per agent and sample from the
+//! caller's seeded [`Rng`] (order: sample-major, then agent; per agent θ first, then f, and f only
+//! when σ_s > 0, so σ_s = 0 draws exactly Schöller's CVM-S stream). A single-point history has
+//! `v = 0` (the agent stays put).
+//!
+//! The spread is a parameter ([`ConstantVelocity::angle_std_deg`], [`ConstantVelocity::speed_std`]).
+//! Schöller's CVM-S is σ_θ = 25°, σ_s = 0 ([`ConstantVelocity::SCHOLLER`]); the defaults are the
+//! values chosen on the ETH/UCY leave-one-out **train** splits by `neurosym-train tune-cv`
+//! ([`ConstantVelocity::tuned`], docs/results.md "CV-S tuned on the train splits").
 
 use crate::rng::Rng;
 use crate::track::Point;
 
-/// Default standard deviation of the sampled rotation, degrees.
-pub const DEFAULT_ANGLE_STD_DEG: f64 = 25.0;
+use crate::metrics::Protocol;
 
 /// The constant-velocity model.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
 pub struct ConstantVelocity {
     /// σ of the rotation applied to the velocity of each sample when K > 1, degrees.
     pub angle_std_deg: f64,
+    /// σ of the speed factor (mean 1, clamped at 0) applied to each sample when K > 1.
+    pub speed_std: f64,
 }
 
+/// The default is the spread tuned for the scene protocol at pred 12 (the server's `cv`).
 impl Default for ConstantVelocity {
     fn default() -> Self {
-        Self {
-            angle_std_deg: DEFAULT_ANGLE_STD_DEG,
-        }
+        Self::tuned(Protocol::Scene, 12)
     }
 }
 
 impl ConstantVelocity {
+    /// Schöller et al.'s CVM-S: θ ~ N(0, 25°), no speed spread.
+    pub const SCHOLLER: Self = Self {
+        angle_std_deg: 25.0,
+        speed_std: 0.0,
+    };
+
+    /// The spread chosen on the leave-one-out train splits (lowest mean over the five splits of
+    /// best-of-20 ADE) for `protocol` and horizon `pred_len`: pred 8's values for `pred_len <= 10`,
+    /// pred 12's above. See docs/results.md, "CV-S tuned on the train splits".
+    pub fn tuned(protocol: Protocol, pred_len: usize) -> Self {
+        let (angle_std_deg, speed_std) = match (protocol, pred_len <= 10) {
+            (Protocol::Scene, false) => TUNED_SCENE_12,
+            (Protocol::Scene, true) => TUNED_SCENE_8,
+            (Protocol::Agent, false) => TUNED_AGENT_12,
+            (Protocol::Agent, true) => TUNED_AGENT_8,
+        };
+        Self {
+            angle_std_deg,
+            speed_std,
+        }
+    }
+
     /// Predicts `k` futures of `pred_len` steps for `p` agents from `obs_len` observed frames.
     ///
     /// `obs` is time-major (`t * p + agent`, `obs_len * p` points); the result is sample-major then
@@ -69,6 +99,7 @@ impl ConstantVelocity {
             return;
         }
         let sigma = self.angle_std_deg.to_radians();
+        let speed_std = self.speed_std;
         for s in 0..k {
             for a in 0..p {
                 let last = obs[(obs_len - 1) * p + a];
@@ -80,7 +111,12 @@ impl ConstantVelocity {
                 };
                 let v = if k > 1 {
                     let (sin, cos) = (rng.normal() * sigma).sin_cos();
-                    [v[0] * cos - v[1] * sin, v[0] * sin + v[1] * cos]
+                    let f = if speed_std > 0.0 {
+                        (1.0 + speed_std * rng.normal()).max(0.0)
+                    } else {
+                        1.0
+                    };
+                    [f * (v[0] * cos - v[1] * sin), f * (v[0] * sin + v[1] * cos)]
                 } else {
                     v
                 };
@@ -92,6 +128,15 @@ impl ConstantVelocity {
         }
     }
 }
+
+/// Tuned (angle σ degrees, speed σ) for the scene protocol at pred 12.
+const TUNED_SCENE_12: (f64, f64) = (5.0, 0.05);
+/// Tuned (angle σ degrees, speed σ) for the scene protocol at pred 8.
+const TUNED_SCENE_8: (f64, f64) = (5.0, 0.025);
+/// Tuned (angle σ degrees, speed σ) for the agent protocol at pred 12.
+const TUNED_AGENT_12: (f64, f64) = (15.0, 0.25);
+/// Tuned (angle σ degrees, speed σ) for the agent protocol at pred 8.
+const TUNED_AGENT_8: (f64, f64) = (12.0, 0.175);
 
 #[cfg(test)]
 mod tests {
@@ -116,7 +161,7 @@ mod tests {
     #[test]
     fn sampled_rotates_but_keeps_speed_and_is_seeded() {
         let obs = vec![[0.0, 0.0], [1.0, 0.0]];
-        let cv = ConstantVelocity::default();
+        let cv = ConstantVelocity::SCHOLLER;
         let a = cv.predict(&obs, 2, 1, 3, 20, &mut Rng::new(5));
         let b = cv.predict(&obs, 2, 1, 3, 20, &mut Rng::new(5));
         assert_eq!(a, b);
@@ -132,6 +177,44 @@ mod tests {
             }
         }
         assert!(distinct >= 19);
+    }
+
+    #[test]
+    fn speed_spread_scales_the_step_and_zero_spread_is_cv() {
+        let obs = vec![[0.0, 0.0], [1.0, 0.0]];
+        let cv = ConstantVelocity {
+            angle_std_deg: 0.0,
+            speed_std: 0.2,
+        };
+        let a = cv.predict(&obs, 2, 1, 2, 50, &mut Rng::new(1));
+        // Speed factor f of sample s: its first step is 1 + f, its second 1 + 2f, on the x axis.
+        let factors: Vec<f64> = (0..50).map(|s| a[s * 2][0] - 1.0).collect();
+        for (s, f) in factors.iter().enumerate() {
+            assert_eq!((a[s * 2][1], a[s * 2 + 1][1]), (0.0, 0.0));
+            assert!(*f >= 0.0);
+            assert!((a[s * 2 + 1][0] - 1.0 - 2.0 * f).abs() < 1e-12);
+        }
+        let mean = factors.iter().sum::<f64>() / 50.0;
+        assert!((mean - 1.0).abs() < 0.1, "mean speed factor {mean}");
+        assert!(factors.iter().any(|f| (f - 1.0).abs() > 0.05));
+        let none = ConstantVelocity {
+            angle_std_deg: 0.0,
+            speed_std: 0.0,
+        };
+        let b = none.predict(&obs, 2, 1, 2, 3, &mut Rng::new(1));
+        assert_eq!(b, vec![[2.0, 0.0], [3.0, 0.0]].repeat(3));
+    }
+
+    #[test]
+    fn zero_speed_spread_draws_the_scholler_stream() {
+        // σ_s = 0 draws one normal per agent and sample, as before the speed spread existed.
+        let obs = vec![[0.0, 0.0], [1.0, 0.0]];
+        let a = ConstantVelocity::SCHOLLER.predict(&obs, 2, 1, 1, 4, &mut Rng::new(9));
+        let mut rng = Rng::new(9);
+        for s in 0..4 {
+            let th = (rng.normal() * 25f64.to_radians()).sin_cos();
+            assert!((a[s][1] - 1.0 * th.0).abs() < 1e-15 && (a[s][0] - 1.0 - th.1).abs() < 1e-15);
+        }
     }
 
     #[test]

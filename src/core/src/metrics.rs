@@ -10,6 +10,11 @@
 //! - ADE = Σ selected `ade_sum` / (N·T), FDE = Σ selected `fde` / N;
 //! - **DE-STD** = population standard deviation (divide by N) over the N agent-windows of the
 //!   selected per-agent ADE (`ade_sum / T`); **FDE-STD** likewise of the selected per-agent FDE.
+//!
+//! And one joint metric, the **collision rate** (Weng et al., "Joint Metrics Matter", ICCV 2023):
+//! per window and sample, the fraction of agent pairs whose positions at the same predicted step
+//! come closer than [`COLLISION_DISTANCE`] at any of the `T` steps ([`collision_fractions`]); the
+//! mean over the K samples, then over the windows with at least two agents ([`CollisionRate`]).
 
 use crate::track::{Point, distance};
 
@@ -196,6 +201,99 @@ impl Evaluation {
     }
 }
 
+/// Distance below which two agents collide, metres (Weng et al. 2023).
+pub const COLLISION_DISTANCE: f64 = 0.1;
+
+/// Per sample, the fraction of the `p·(p−1)/2` agent pairs that collide: whose positions at some
+/// step `t` of `0..pred_len` are less than `threshold` apart (the same step for both agents; steps
+/// are not interpolated).
+///
+/// `samples` holds `k * pred_len * p` points, sample-major then time-major, as [`window_errors`]
+/// reads them (the ground truth is `k = 1`). Returns `k` values in `[0, 1]`; empty when `p < 2`
+/// (no pairs, no rate).
+pub fn collision_fractions(
+    samples: &[Point],
+    k: usize,
+    pred_len: usize,
+    p: usize,
+    threshold: f64,
+) -> Vec<f64> {
+    assert_eq!(
+        samples.len(),
+        k * pred_len * p,
+        "samples must be k * pred_len * p points"
+    );
+    if p < 2 {
+        return Vec::new();
+    }
+    let pairs = (p * (p - 1) / 2) as f64;
+    let thr2 = threshold * threshold;
+    (0..k)
+        .map(|s| {
+            let sample = &samples[s * pred_len * p..(s + 1) * pred_len * p];
+            let mut colliding = 0usize;
+            for i in 0..p {
+                for j in i + 1..p {
+                    let hit = (0..pred_len).any(|t| {
+                        let (a, b) = (sample[t * p + i], sample[t * p + j]);
+                        let (dx, dy) = (a[0] - b[0], a[1] - b[1]);
+                        dx * dx + dy * dy < thr2
+                    });
+                    colliding += usize::from(hit);
+                }
+            }
+            colliding as f64 / pairs
+        })
+        .collect()
+}
+
+/// Accumulates the collision rate over windows: the mean over windows of the mean over samples of
+/// [`collision_fractions`]. Windows with fewer than two agents are not counted.
+#[derive(Debug, Clone, Default)]
+pub struct CollisionRate {
+    sum: f64,
+    windows: usize,
+}
+
+/// The collision rate of a test set.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct CollisionSummary {
+    /// Mean over windows (with at least two agents) and samples of the colliding share of agent
+    /// pairs; 0 when no window has two agents.
+    pub rate: f64,
+    /// Windows with at least two agents (those counted).
+    pub n_windows: usize,
+}
+
+impl CollisionRate {
+    /// An empty accumulator.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds one window's per-sample fractions (from [`collision_fractions`]); an empty slice (one
+    /// agent) is skipped.
+    pub fn add(&mut self, fractions: &[f64]) {
+        if fractions.is_empty() {
+            return;
+        }
+        self.sum += fractions.iter().sum::<f64>() / fractions.len() as f64;
+        self.windows += 1;
+    }
+
+    /// The rate so far.
+    pub fn summary(&self) -> CollisionSummary {
+        CollisionSummary {
+            rate: if self.windows == 0 {
+                0.0
+            } else {
+                self.sum / self.windows as f64
+            },
+            n_windows: self.windows,
+        }
+    }
+}
+
 /// Mean and population standard deviation (zeros for an empty slice).
 pub fn mean_std(xs: &[f64]) -> (f64, f64) {
     if xs.is_empty() {
@@ -271,6 +369,78 @@ mod tests {
         ev.add(&window_errors(&samples, &gt, 2, 2, 1));
         let s = ev.summary();
         assert_eq!((s.ade, s.fde), (2.0, 2.0));
+    }
+
+    #[test]
+    fn two_agents_crossing_through_one_point_collide() {
+        // pred 3: agent 0 walks (−1,0) → (0,0) → (1,0), agent 1 (0,−1) → (0,0) → (0,1). Sample 0
+        // meets at step 1; sample 1 has agent 1 one step late, (0,−2) → (0,−1) → (0,0): it passes
+        // through (0,0) after agent 0 has left, the closest same-step distance is 1 m, no collision.
+        let s0 = vec![
+            [-1.0, 0.0],
+            [0.0, -1.0],
+            [0.0, 0.0],
+            [0.0, 0.0],
+            [1.0, 0.0],
+            [0.0, 1.0],
+        ];
+        let s1 = vec![
+            [-1.0, 0.0],
+            [0.0, -2.0],
+            [0.0, 0.0],
+            [0.0, -1.0],
+            [1.0, 0.0],
+            [0.0, 0.0],
+        ];
+        let samples: Vec<Point> = s0.into_iter().chain(s1).collect();
+        assert_eq!(
+            collision_fractions(&samples, 2, 3, 2, COLLISION_DISTANCE),
+            vec![1.0, 0.0]
+        );
+        let mut cr = CollisionRate::new();
+        cr.add(&collision_fractions(&samples, 2, 3, 2, COLLISION_DISTANCE));
+        assert_eq!(
+            cr.summary(),
+            CollisionSummary {
+                rate: 0.5,
+                n_windows: 1
+            }
+        );
+    }
+
+    #[test]
+    fn three_agents_one_colliding_pair_is_one_third() {
+        // pred 2, one sample: agents 0 and 1 end 0.05 m apart (collide), agent 2 far away; the
+        // pair (0, 2) is exactly 0.1 m apart at step 0, which is not closer than 0.1 m.
+        let s = vec![
+            [0.0, 0.0],
+            [1.0, 0.0],
+            [0.1, 0.0],
+            [0.0, 0.0],
+            [0.05, 0.0],
+            [5.0, 5.0],
+        ];
+        let f = collision_fractions(&s, 1, 2, 3, COLLISION_DISTANCE);
+        assert_eq!(f.len(), 1);
+        assert!((f[0] - 1.0 / 3.0).abs() < 1e-15, "{f:?}");
+    }
+
+    #[test]
+    fn one_agent_windows_have_no_pairs_and_are_skipped() {
+        let f = collision_fractions(&[[0.0, 0.0], [1.0, 1.0]], 1, 2, 1, COLLISION_DISTANCE);
+        assert!(f.is_empty());
+        let mut cr = CollisionRate::new();
+        cr.add(&f);
+        cr.add(&[0.0, 1.0, 1.0, 0.0]);
+        cr.add(&[1.0]);
+        assert_eq!(
+            cr.summary(),
+            CollisionSummary {
+                rate: 0.75,
+                n_windows: 2
+            }
+        );
+        assert_eq!(CollisionRate::new().summary().rate, 0.0);
     }
 
     #[test]

@@ -231,6 +231,12 @@ impl CvPredictor {
             model: ConstantVelocity::default(),
         }
     }
+
+    /// The same predictor with the sample spread of `model` (used when K > 1).
+    pub fn with_model(mut self, model: ConstantVelocity) -> Self {
+        self.model = model;
+        self
+    }
 }
 
 impl Predictor for CvPredictor {

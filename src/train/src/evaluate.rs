@@ -2,7 +2,10 @@
 //! and the final metrics the trainer writes into a model's manifest.
 
 use anyhow::Result;
-use neurosym_core::metrics::{Evaluation, MetricSummary, Protocol, window_errors};
+use neurosym_core::metrics::{
+    COLLISION_DISTANCE, CollisionRate, CollisionSummary, Evaluation, MetricSummary, Protocol,
+    collision_fractions, window_errors,
+};
 use neurosym_core::rng::Rng;
 use neurosym_core::window::{SceneWindow, WindowConfig};
 use neurosym_nets::predictor::{PredictJob, PredictOptions, Predictor, PreparedScene};
@@ -30,6 +33,44 @@ pub fn evaluate_windows(
     seed: u64,
     stream: u64,
 ) -> Result<MetricSummary> {
+    let outcome = evaluate_windows_with(
+        predictor,
+        windows,
+        wcfg,
+        samples,
+        &[protocol],
+        false,
+        seed,
+        stream,
+    )?;
+    Ok(outcome.summaries[0])
+}
+
+/// What [`evaluate_windows_with`] measured in one pass over the windows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WindowsOutcome {
+    /// ADE/FDE per requested protocol, in the order asked for (the same samples for each).
+    pub summaries: Vec<MetricSummary>,
+    /// Collision rate of the predicted samples (when asked for).
+    pub collisions: Option<CollisionSummary>,
+    /// Collision rate of the ground-truth futures (when asked for).
+    pub gt_collisions: Option<CollisionSummary>,
+}
+
+/// As [`evaluate_windows`], scoring the same samples under each of `protocols` and, when
+/// `collisions`, measuring the collision rate ([`COLLISION_DISTANCE`]) of the samples and of the
+/// ground truth. Every summary equals what [`evaluate_windows`] gives for its protocol.
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate_windows_with(
+    predictor: &dyn Predictor,
+    windows: &[SceneWindow],
+    wcfg: &WindowConfig,
+    samples: usize,
+    protocols: &[Protocol],
+    collisions: bool,
+    seed: u64,
+    stream: u64,
+) -> Result<WindowsOutcome> {
     let (obs_len, pred_len) = (wcfg.obs_len, wcfg.pred_len);
     anyhow::ensure!(
         predictor.spec().obs_len == obs_len && predictor.spec().max_horizon >= pred_len,
@@ -38,7 +79,11 @@ pub fn evaluate_windows(
         predictor.spec().obs_len,
         predictor.spec().max_horizon
     );
-    let mut ev = Evaluation::new(protocol, pred_len);
+    let mut evs: Vec<Evaluation> = protocols
+        .iter()
+        .map(|p| Evaluation::new(*p, pred_len))
+        .collect();
+    let (mut cr, mut gt_cr) = (CollisionRate::new(), CollisionRate::new());
     for (c, chunk) in windows.chunks(EVAL_BATCH).enumerate() {
         let scenes: Vec<PreparedScene> = chunk
             .iter()
@@ -63,14 +108,33 @@ pub fn evaluate_windows(
             .collect();
         let predictions = predictor.predict_batch(&jobs)?;
         for (w, p) in chunk.iter().zip(&predictions) {
-            ev.add(&window_errors(
-                &p.positions,
-                w.tail(obs_len),
-                samples,
-                pred_len,
-                w.num_agents(),
-            ));
+            let p_agents = w.num_agents();
+            let errors = window_errors(&p.positions, w.tail(obs_len), samples, pred_len, p_agents);
+            for ev in &mut evs {
+                ev.add(&errors);
+            }
+            if collisions {
+                let d = COLLISION_DISTANCE;
+                cr.add(&collision_fractions(
+                    &p.positions,
+                    samples,
+                    pred_len,
+                    p_agents,
+                    d,
+                ));
+                gt_cr.add(&collision_fractions(
+                    w.tail(obs_len),
+                    1,
+                    pred_len,
+                    p_agents,
+                    d,
+                ));
+            }
         }
     }
-    Ok(ev.summary())
+    Ok(WindowsOutcome {
+        summaries: evs.iter().map(Evaluation::summary).collect(),
+        collisions: collisions.then(|| cr.summary()),
+        gt_collisions: collisions.then(|| gt_cr.summary()),
+    })
 }

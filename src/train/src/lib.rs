@@ -32,3 +32,4 @@ pub mod run_args;
 mod run_files;
 pub mod sgan;
 pub mod train_command;
+pub mod tune_cv;

@@ -24,6 +24,8 @@ enum Command {
     QtcStats(qtc_stats::QtcStatsArgs),
     /// Draw test windows with observed tracks, ground truth and K samples per model (PNG).
     Plot(plot::PlotArgs),
+    /// Choose the CV-S spread on the leave-one-out train splits (grid search per protocol and horizon).
+    TuneCv(neurosym_train::tune_cv::TuneCvArgs),
 }
 
 fn main() -> ExitCode {
@@ -41,6 +43,7 @@ fn main() -> ExitCode {
         Command::Eval(args) => eval::run(&args),
         Command::QtcStats(args) => qtc_stats::run(&args),
         Command::Plot(args) => plot::run(&args),
+        Command::TuneCv(args) => neurosym_train::tune_cv::run(&args),
         Command::Train(command) => train_command::run(&command).and_then(|outcome| {
             println!("{}", serde_json::to_string_pretty(&outcome)?);
             Ok(())
