@@ -144,14 +144,32 @@ pub struct CvConfig {
     pub obs_len: usize,
     /// Default and longest horizon, steps.
     pub horizon: usize,
+    /// Sample spread when K > 1: σ of the heading rotation per agent and sample, degrees.
+    /// The default was chosen on the ETH/UCY train splits (scene protocol, pred 12; docs/results.md).
+    pub angle_std_deg: f64,
+    /// Sample spread when K > 1: σ of the speed factor (mean 1, clamped at 0) per agent and sample.
+    pub speed_std: f64,
 }
 
 impl Default for CvConfig {
     fn default() -> Self {
+        let spread = neurosym_core::cv::ConstantVelocity::default();
         Self {
             time_step: 0.4,
             obs_len: 8,
             horizon: 12,
+            angle_std_deg: spread.angle_std_deg,
+            speed_std: spread.speed_std,
+        }
+    }
+}
+
+impl CvConfig {
+    /// The sample spread as the core model.
+    pub fn spread(&self) -> neurosym_core::cv::ConstantVelocity {
+        neurosym_core::cv::ConstantVelocity {
+            angle_std_deg: self.angle_std_deg,
+            speed_std: self.speed_std,
         }
     }
 }
@@ -314,6 +332,18 @@ impl ServeConfig {
             self.cv.horizon,
             "must be at least 1",
         )?;
+        check(
+            self.cv.angle_std_deg.is_finite() && self.cv.angle_std_deg >= 0.0,
+            "cv.angle_std_deg",
+            self.cv.angle_std_deg,
+            "must be a finite number >= 0",
+        )?;
+        check(
+            self.cv.speed_std.is_finite() && self.cv.speed_std >= 0.0,
+            "cv.speed_std",
+            self.cv.speed_std,
+            "must be a finite number >= 0",
+        )?;
         Ok(())
     }
 }
@@ -348,6 +378,18 @@ mod tests {
         // Counts that must be at least 1 are `NonZeroUsize`: 0 does not parse.
         let err = toml::from_str::<ServeConfig>("queue_capacity = 0").expect_err("zero capacity");
         assert!(err.to_string().contains("queue_capacity"), "{err}");
+    }
+
+    #[test]
+    fn cv_spread_is_read_and_checked() -> Result<(), Box<dyn std::error::Error>> {
+        let cfg: ServeConfig = toml::from_str("[cv]\nangle_std_deg = 7.5\nspeed_std = 0.2\n")?;
+        assert_eq!((cfg.cv.angle_std_deg, cfg.cv.speed_std), (7.5, 0.2));
+        assert_eq!(cfg.cv.horizon, CvConfig::default().horizon);
+        cfg.validate()?;
+        let bad: ServeConfig = toml::from_str("[cv]\nspeed_std = -0.1\n")?;
+        let err = bad.validate().expect_err("negative spread");
+        assert!(err.to_string().contains("cv.speed_std"), "{err}");
+        Ok(())
     }
 
     #[test]

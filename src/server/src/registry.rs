@@ -180,7 +180,8 @@ pub struct ModelRegistry {
 impl ModelRegistry {
     /// A registry serving only `cv` (built from `cfg.cv`).
     pub fn new(cfg: &ServeConfig) -> Result<Self, QtcError> {
-        let cv = CvPredictor::new(cfg.cv.time_step, cfg.cv.obs_len, cfg.cv.horizon);
+        let cv = CvPredictor::new(cfg.cv.time_step, cfg.cv.obs_len, cfg.cv.horizon)
+            .with_model(cfg.cv.spread());
         let cv = Arc::new(ServedModel::new(
             Arc::new(cv),
             None,

@@ -94,6 +94,15 @@ pub struct ServeArgs {
     /// [default: constant_velocity].
     #[arg(long, env = "NEUROSYM_SHORT_HISTORY", value_name = "POLICY", value_parser = parse_short_history)]
     pub short_history: Option<ShortHistory>,
+    /// `cv` with K > 1: σ of the heading rotation per agent and sample, degrees (tuned on the
+    /// ETH/UCY train splits; 0 with --cv-speed-std 0 gives K copies of constant velocity)
+    /// [default: 5.0].
+    #[arg(long, env = "NEUROSYM_CV_ANGLE_STD_DEG", value_name = "DEG")]
+    pub cv_angle_std_deg: Option<f64>,
+    /// `cv` with K > 1: σ of the speed factor (mean 1, clamped at 0) per agent and sample
+    /// [default: 0.05].
+    #[arg(long, env = "NEUROSYM_CV_SPEED_STD", value_name = "STD")]
+    pub cv_speed_std: Option<f64>,
 }
 
 fn parse_short_history(text: &str) -> Result<ShortHistory, String> {
@@ -145,6 +154,8 @@ impl ServeArgs {
         set(&mut cfg.resample.max_staleness, &self.max_staleness);
         set(&mut cfg.resample.future_tolerance, &self.future_tolerance);
         set(&mut cfg.resample.short_history, &self.short_history);
+        set(&mut cfg.cv.angle_std_deg, &self.cv_angle_std_deg);
+        set(&mut cfg.cv.speed_std, &self.cv_speed_std);
     }
 }
 
