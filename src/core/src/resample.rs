@@ -17,11 +17,16 @@ use crate::error::HistoryError;
 use crate::track::{Point, StampedPoint};
 
 /// What to do with grid points before the oldest observation.
+///
+/// With the `clap` feature it is a `clap::ValueEnum`: `constant-velocity` (alias
+/// `constant_velocity`, the serde name) or `replicate`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum ShortHistory {
     /// Extrapolate backwards at the velocity of the oldest `dt` seconds of the history.
     #[default]
+    #[cfg_attr(feature = "clap", value(alias = "constant_velocity"))]
     ConstantVelocity,
     /// Repeat the oldest observation.
     Replicate,

@@ -92,7 +92,12 @@ pub struct ServeArgs {
     /// How histories shorter than a model's window are extended: constant_velocity (plausible
     /// motion, may overshoot on noisy tracks) or replicate (the agent stood still)
     /// [default: constant_velocity].
-    #[arg(long, env = "NEUROSYM_SHORT_HISTORY", value_name = "POLICY", value_parser = parse_short_history)]
+    #[arg(
+        long,
+        env = "NEUROSYM_SHORT_HISTORY",
+        value_name = "POLICY",
+        value_enum
+    )]
     pub short_history: Option<ShortHistory>,
     /// `cv` with K > 1: σ of the heading rotation per agent and sample, degrees (tuned on the
     /// ETH/UCY train splits; 0 with --cv-speed-std 0 gives K copies of constant velocity)
@@ -103,16 +108,6 @@ pub struct ServeArgs {
     /// [default: 0.05].
     #[arg(long, env = "NEUROSYM_CV_SPEED_STD", value_name = "STD")]
     pub cv_speed_std: Option<f64>,
-}
-
-fn parse_short_history(text: &str) -> Result<ShortHistory, String> {
-    match text.replace('-', "_").as_str() {
-        "constant_velocity" => Ok(ShortHistory::ConstantVelocity),
-        "replicate" => Ok(ShortHistory::Replicate),
-        _ => Err(format!(
-            "unknown policy {text:?}: expected constant_velocity or replicate"
-        )),
-    }
 }
 
 impl ServeArgs {
@@ -187,14 +182,24 @@ mod tests {
 
     #[test]
     fn short_history_policies_parse() {
+        #[derive(clap::Parser)]
+        struct Cli {
+            #[command(flatten)]
+            serve: ServeArgs,
+        }
+        let parse = |policy: &str| {
+            <Cli as clap::Parser>::try_parse_from(["neurosym-server", "--short-history", policy])
+                .map(|cli| cli.serve.short_history)
+        };
         assert_eq!(
-            parse_short_history("constant-velocity"),
-            Ok(ShortHistory::ConstantVelocity)
+            parse("constant-velocity").ok(),
+            Some(Some(ShortHistory::ConstantVelocity))
         );
         assert_eq!(
-            parse_short_history("replicate"),
-            Ok(ShortHistory::Replicate)
+            parse("constant_velocity").ok(),
+            Some(Some(ShortHistory::ConstantVelocity))
         );
-        assert!(parse_short_history("nope").is_err());
+        assert_eq!(parse("replicate").ok(), Some(Some(ShortHistory::Replicate)));
+        assert!(parse("nope").is_err());
     }
 }
