@@ -139,10 +139,18 @@ pub fn write_model_file(
     manifest: &Manifest,
     tensors: &HashMap<String, Tensor>,
 ) -> Result<(), ModelFileError> {
+    write_atomically(path, &model_file_bytes(manifest, tensors)?)
+}
+
+/// The bytes of a model file (what [`write_model_file`] writes).
+pub fn model_file_bytes(
+    manifest: &Manifest,
+    tensors: &HashMap<String, Tensor>,
+) -> Result<Vec<u8>, ModelFileError> {
     let json =
         serde_json::to_string(manifest).map_err(|e| ModelFileError::BadManifest(e.to_string()))?;
     let metadata = HashMap::from([(MANIFEST_KEY.to_string(), json)]);
-    write_atomically(path, &serialize_sorted(tensors, metadata)?)
+    serialize_sorted(tensors, metadata)
 }
 
 /// The safetensors bytes of `tensors` in name order (so equal contents give equal files), with

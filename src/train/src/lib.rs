@@ -17,6 +17,7 @@
 //! - [`plot`]: `neurosym-train plot`, a PNG of test windows with K samples per model.
 //! - [`qtc_stats`]: `neurosym-train qtc-stats`, the QTC state distribution per threshold on ETH/UCY.
 
+pub mod augment;
 pub mod batch;
 mod checkpoint;
 pub mod darnn;

@@ -4,8 +4,10 @@
 use clap::{Args, ValueEnum};
 use neurosym_nets::model_file::AlphaMode;
 use neurosym_nets::predictor::Architecture;
+use neurosym_nets::sgan::config::Decoding;
 use serde::Serialize;
 
+use super::step::GeneratorRecipe;
 use crate::qtc_args::QtcArgs;
 use crate::run_args::RunArgs;
 
@@ -30,6 +32,59 @@ impl SganArch {
             SganArch::NeurosymSganConst => (Architecture::NeurosymSganConst, AlphaMode::Constant),
         }
     }
+}
+
+/// How the generator's training step is computed (`--backend`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Backend {
+    /// Hand-written forward and backward on the fast kernels (`neurosym_nets::fast`); no
+    /// adversarial term.
+    Fast,
+    /// candle autograd, the reference.
+    Candle,
+}
+
+/// What the decoder's output means (`--decoding`; `SganConfig::decoding`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DecodingArg {
+    /// SGAN: each step's displacement.
+    Absolute,
+    /// A residual on constant velocity in the agent's heading frame; starts at CV.
+    CvResidual,
+}
+
+impl From<DecodingArg> for Decoding {
+    fn from(d: DecodingArg) -> Self {
+        match d {
+            DecodingArg::Absolute => Decoding::Absolute,
+            DecodingArg::CvResidual => Decoding::CvResidual,
+        }
+    }
+}
+
+/// The discriminator (`--discriminator`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DiscriminatorArg {
+    /// SGAN's, with the final ReLU of the original: a D step every iteration and the adversarial
+    /// term in the G loss (candle backend only).
+    Relu,
+    /// No discriminator: the generator learns from the variety loss alone (what the original's
+    /// inert discriminator amounts to; docs/training.md).
+    Off,
+}
+
+/// Which generator state the model file holds (`--keep`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum KeepArg {
+    /// The last (SGAN's `g_state`).
+    Last,
+    /// The one with the lowest validation ADE, best of `--eval-samples`, scene protocol,
+    /// measured at every validation (early stopping on the val split).
+    BestVal,
 }
 
 /// Arguments of `neurosym-train train sgan`.
@@ -75,6 +130,22 @@ pub struct SganArgs {
     /// Samples of the final evaluation (best of N, scene protocol).
     #[arg(long, default_value_t = 20)]
     pub eval_samples: usize,
+    /// How the generator step is computed.
+    #[arg(long, value_enum, default_value_t = Backend::Fast)]
+    pub backend: Backend,
+    /// What the decoder's output means.
+    #[arg(long, value_enum, default_value_t = DecodingArg::Absolute)]
+    pub decoding: DecodingArg,
+    /// Rotate every training scene by a random angle (full circle) and mirror it with
+    /// probability 1/2.
+    #[arg(long)]
+    pub augment: bool,
+    /// The discriminator.
+    #[arg(long, value_enum, default_value_t = DiscriminatorArg::Off)]
+    pub discriminator: DiscriminatorArg,
+    /// Which generator state the model file holds.
+    #[arg(long, value_enum, default_value_t = KeepArg::Last)]
+    pub keep: KeepArg,
     /// QTC settings of the alpha weights.
     #[command(flatten)]
     #[serde(flatten)]
@@ -83,4 +154,16 @@ pub struct SganArgs {
     #[command(flatten)]
     #[serde(flatten)]
     pub run: RunArgs,
+}
+
+impl SganArgs {
+    /// The generator step's constants (`--best-k`, `--l2-weight`, `--clip-g`).
+    pub fn generator_recipe(&self) -> GeneratorRecipe {
+        GeneratorRecipe {
+            best_k: self.best_k,
+            l2_weight: self.l2_weight,
+            clip_g: self.clip_g,
+            adversarial: self.discriminator == DiscriminatorArg::Relu,
+        }
+    }
 }

@@ -41,6 +41,7 @@ impl Models {
         let d = Discriminator::new(cfg, VarBuilder::from_varmap(&d_vars, DType::F32, &dev))?;
         reinit(&g_vars, rng)?;
         reinit(&d_vars, rng)?;
+        neurosym_nets::sgan::init::zero_residual_head(&g_vars, cfg)?;
         let adam = |lr| AdamConfig {
             lr,
             ..AdamConfig::default()

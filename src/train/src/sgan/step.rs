@@ -37,6 +37,8 @@ pub struct GeneratorRecipe {
     pub l2_weight: f64,
     /// Gradient 2-norm clip; 0 = off.
     pub clip_g: f64,
+    /// Whether the G loss has the adversarial term (`--discriminator relu`).
+    pub adversarial: bool,
 }
 
 /// How the generator's training step is computed. The trainer calls [`GeneratorStep::step`] once
@@ -76,7 +78,11 @@ impl GeneratorStep for CandleGeneratorStep {
         let (l2, adv, adv_inert) = g_losses(m, b, cfg, recipe.l2_weight, &z, y_fake)?;
         // Where D is inert on the fake batch the adversarial gradient is exactly zero; adding it
         // changes no bit of the sum, so only the variety loss is back-propagated.
-        let loss = if adv_inert { l2.clone() } else { (&l2 + &adv)? };
+        let loss = if adv_inert || !recipe.adversarial {
+            l2.clone()
+        } else {
+            (&l2 + &adv)?
+        };
         let clip = (recipe.clip_g > 0.0).then_some(recipe.clip_g);
         m.opt_g.step(&loss.backward()?, clip)?;
         Ok(GeneratorLosses {

@@ -18,11 +18,14 @@ use neurosym_nets::predictor::Architecture;
 use neurosym_nets::sgan::SganConfig;
 use serde::{Deserialize, Serialize};
 
-use super::args::SganArgs;
+use super::args::{Backend, DiscriminatorArg, KeepArg, SganArgs};
+use super::best::BestState;
 use super::data::SganData;
+use super::fast_step::FastStep;
 use super::models::Models;
 use super::step::{CandleGeneratorStep, GeneratorRecipe, GeneratorStep, discriminator_step};
 use super::validation::{ValRecord, validate_one_sample};
+use crate::augment::Transform;
 use crate::batch::{Batch, Loader, Sample, collate};
 use crate::evaluate::evaluate_windows;
 use crate::learner::{FinishedRun, Trainable, source_revision};
@@ -47,6 +50,9 @@ pub struct SganMeta {
     opt_d_steps: u64,
     /// The ablation's constant neighbour weight (informative).
     alpha_constant: Option<f32>,
+    /// The best validation so far (`--keep best-val`); its tensors are `best.*` in the checkpoint.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    best: Option<BestState>,
 }
 
 /// An SGAN-family run: its arguments, data, models and generator step.
@@ -60,8 +66,10 @@ pub struct SganTrainer {
     /// Whether each iteration starts with a D step (the recipe's; a run without one never
     /// touches D's weights and draws nothing for it).
     train_discriminator: bool,
-    /// How the G step is computed (candle autograd, the reference).
+    /// How the G step is computed (`--backend`).
     generator_step: Box<dyn GeneratorStep>,
+    /// The best validated generator (`--keep best-val`) and its tensors.
+    best: Option<(BestState, HashMap<String, Tensor>)>,
 }
 
 impl SganTrainer {
@@ -79,6 +87,11 @@ impl SganTrainer {
             _ => SganConfig::neurosym(),
         };
         cfg.pred_len = args.pred_len;
+        cfg.decoding = args.decoding.into();
+        ensure!(
+            !(args.backend == Backend::Fast && args.discriminator == DiscriminatorArg::Relu),
+            "--discriminator relu needs --backend candle (the fast step has no adversarial term)"
+        );
         let data = SganData::load(args, &cfg, qtc, alpha_mode)?;
         // Social GAN: int(num_epochs * len(train scenes) / batch_size / d_steps), d_steps = 1.
         let iterations = args.run.iterations.unwrap_or_else(|| {
@@ -86,14 +99,13 @@ impl SganTrainer {
         });
         ensure!(iterations > 0, "zero iterations");
         let models = Models::new(&cfg, args.g_lr, args.d_lr, rng)?;
-        let generator_step = Box::new(CandleGeneratorStep {
-            cfg: cfg.clone(),
-            recipe: GeneratorRecipe {
-                best_k: args.best_k,
-                l2_weight: args.l2_weight,
-                clip_g: args.clip_g,
-            },
-        });
+        let generator_step: Box<dyn GeneratorStep> = match args.backend {
+            Backend::Fast => Box::new(FastStep::new(&cfg, args.generator_recipe())),
+            Backend::Candle => Box::new(CandleGeneratorStep {
+                cfg: cfg.clone(),
+                recipe: args.generator_recipe(),
+            }),
+        };
         Ok(Self {
             args: args.clone(),
             arch,
@@ -101,20 +113,65 @@ impl SganTrainer {
             data,
             iterations,
             models,
-            train_discriminator: true,
+            train_discriminator: args.discriminator == DiscriminatorArg::Relu,
             generator_step,
+            best: None,
         })
+    }
+
+    /// Replaces the generator step, e.g. by a faster implementation of the same arithmetic (it
+    /// must draw from the RNG as [`GeneratorStep::step`] says for runs to stay comparable).
+    pub fn with_generator_step(mut self, step: Box<dyn GeneratorStep>) -> Self {
+        self.generator_step = step;
+        self
+    }
+
+    /// Skips the D step of every iteration: D keeps its initial weights, and neither a batch nor
+    /// noise is drawn for it (so the run's RNG stream differs from a run with D steps).
+    pub fn without_discriminator_step(mut self) -> Self {
+        self.train_discriminator = false;
+        self
+    }
+
+    /// The model configuration.
+    pub fn config(&self) -> &SganConfig {
+        &self.cfg
+    }
+
+    /// The generator step's recipe constants of the run's arguments.
+    pub fn generator_recipe(&self) -> GeneratorRecipe {
+        self.args.generator_recipe()
+    }
+
+    /// The models (after the last step; a generator step that keeps its own copy of the weights
+    /// writes them back only on validation, checkpoints and the model file).
+    pub fn models(&self) -> &Models {
+        &self.models
     }
 
     /// The next batch of training scenes from `loader`, as tensors.
     fn next_batch(&self, loader: &mut Loader, rng: &mut Rng) -> Result<Batch> {
         let idx = loader.next_batch(rng);
         let batch: Vec<&Sample> = idx.iter().map(|&i| &self.data.train[i]).collect();
-        collate(&batch, self.cfg.obs_len, self.cfg.pred_len, &Device::Cpu)
+        if !self.args.augment {
+            return collate(&batch, self.cfg.obs_len, self.cfg.pred_len, &Device::Cpu);
+        }
+        let moved: Vec<Sample> = batch
+            .iter()
+            .map(|s| Sample {
+                window: Transform::draw(rng).window(&s.window),
+                weights: s.weights.clone(),
+            })
+            .collect();
+        let moved: Vec<&Sample> = moved.iter().collect();
+        collate(&moved, self.cfg.obs_len, self.cfg.pred_len, &Device::Cpu)
     }
 
     /// The manifest's training recipe, with the validation history.
-    fn recipe(&self, history: &[ValRecord]) -> Result<BTreeMap<String, serde_json::Value>> {
+    fn manifest_recipe(
+        &self,
+        history: &[ValRecord],
+    ) -> Result<BTreeMap<String, serde_json::Value>> {
         let a = &self.args;
         let mut recipe = BTreeMap::new();
         for (k, v) in [
@@ -126,12 +183,83 @@ impl SganTrainer {
             ("d_type", serde_json::json!("global")),
             ("d_steps", serde_json::json!(1)),
             ("g_steps", serde_json::json!(1)),
-            ("final_state", serde_json::json!("last (as SGAN's g_state)")),
+            ("final_state", serde_json::json!(self.final_state())),
+            ("backend", serde_json::to_value(a.backend)?),
+            ("decoding", serde_json::to_value(a.decoding)?),
+            ("augment", serde_json::json!(a.augment)),
+            ("discriminator", serde_json::to_value(a.discriminator)?),
             ("val_history", serde_json::to_value(history)?),
         ] {
             recipe.insert(k.to_string(), v);
         }
         Ok(recipe)
+    }
+
+    /// What the model file's tensors are, for the manifest.
+    fn final_state(&self) -> String {
+        match &self.best {
+            Some((b, _)) => format!(
+                "best validation ADE (best of {}, scene protocol): {:.4} / FDE {:.4} at iteration {}",
+                self.args.eval_samples, b.ade, b.fde, b.iteration
+            ),
+            None => "last (as SGAN's g_state)".into(),
+        }
+    }
+
+    /// The manifest of the current generator (the model file's, before the final metrics).
+    fn manifest(
+        &self,
+        name: &str,
+        created_at: f64,
+        training: Option<TrainingInfo>,
+    ) -> Result<Manifest> {
+        Ok(Manifest {
+            format_version: FORMAT_VERSION,
+            name: name.to_string(),
+            version: format!("{}-s{}", created_at as u64, self.args.run.seed),
+            architecture: self.arch,
+            config: serde_json::to_value(&self.cfg)?,
+            time_step: 0.4,
+            obs_len: self.cfg.obs_len,
+            pred_len: self.cfg.pred_len,
+            qtc: self.data.qtc,
+            training,
+            metrics: BTreeMap::new(),
+            created_at,
+            source_revision: source_revision(),
+        })
+    }
+
+    /// Best-of-`--eval-samples` validation of the current generator through the serving
+    /// predictor (scene protocol, the final evaluation's stream), and the best state kept.
+    fn validate_best_of_k(&mut self, iteration: u64, rec: &mut ValRecord) -> Result<()> {
+        let tensors = self.models.generator_tensors()?;
+        let manifest = self.manifest("validation", 0.0, None)?;
+        let bytes = neurosym_nets::model_file::model_file_bytes(&manifest, &tensors)?;
+        let predictor = predictor_from_bytes("validation", &bytes)?;
+        let s = evaluate_windows(
+            predictor.as_ref(),
+            &self.data.val_windows,
+            &WindowConfig::sgan(self.args.pred_len),
+            self.args.eval_samples,
+            Protocol::Scene,
+            self.args.run.seed,
+            0,
+        )?;
+        (rec.ade_k, rec.fde_k) = (Some(s.ade), Some(s.fde));
+        if self.best.as_ref().is_none_or(|(b, _)| s.ade < b.ade) {
+            let copy = tensors
+                .into_iter()
+                .map(|(k, v)| Ok((k, v.copy()?)))
+                .collect::<Result<HashMap<_, _>>>()?;
+            let state = BestState {
+                iteration,
+                ade: s.ade,
+                fde: s.fde,
+            };
+            self.best = Some((state, copy));
+        }
+        Ok(())
     }
 
     /// The manifest's description of the training data.
@@ -167,12 +295,19 @@ impl Trainable for SganTrainer {
     }
 
     fn describe(&self) -> String {
+        let d = match self.args.discriminator {
+            DiscriminatorArg::Relu => "discriminator trained every iteration",
+            DiscriminatorArg::Off => {
+                "discriminator off: no D step and no adversarial term (the original's D is inert)"
+            }
+        };
         format!(
-            "{} windows train, {} val, {} test; {} iterations",
+            "{} windows train, {} val, {} test; {} iterations; {:?} generator step; {d}",
             self.data.train.len(),
             self.data.val.len(),
             self.data.test_windows.len(),
-            self.iterations
+            self.iterations,
+            self.args.backend,
         )
     }
 
@@ -199,14 +334,20 @@ impl Trainable for SganTrainer {
         let mut vrng = Rng::with_stream(self.args.run.seed, 1_000_000 + iteration);
         let val: Vec<&Sample> = self.data.val.iter().collect();
         let (ade, fde) = validate_one_sample(&self.models.g, &val, &self.cfg, &mut vrng)?;
-        Ok(ValRecord {
+        let mut rec = ValRecord {
             iteration,
             ade,
             fde,
             d_loss: last.d,
             g_l2: last.g_l2,
             g_adv: last.g_adv,
-        })
+            ade_k: None,
+            fde_k: None,
+        };
+        if self.args.keep == KeepArg::BestVal {
+            self.validate_best_of_k(iteration, &mut rec)?;
+        }
+        Ok(rec)
     }
 
     fn progress_message(record: &ValRecord) -> String {
@@ -219,13 +360,25 @@ impl Trainable for SganTrainer {
             opt_g_steps: self.models.opt_g.steps(),
             opt_d_steps: self.models.opt_d.steps(),
             alpha_constant: self.data.qtc.and_then(|s| s.alpha_constant),
+            best: self.best.as_ref().map(|(b, _)| b.clone()),
         };
-        Ok((self.models.checkpoint_tensors()?, meta))
+        let mut tensors = self.models.checkpoint_tensors()?;
+        if let Some((_, best)) = &self.best {
+            tensors.extend(best.iter().map(|(k, v)| (format!("best.{k}"), v.clone())));
+        }
+        Ok((tensors, meta))
     }
 
     fn restore(&mut self, tensors: &HashMap<String, Tensor>, meta: &SganMeta) -> Result<()> {
         self.models
             .restore(tensors, meta.opt_g_steps, meta.opt_d_steps)?;
+        self.best = match &meta.best {
+            Some(b) => Some((
+                b.clone(),
+                b.restore(tensors, &self.models.generator_tensors()?)?,
+            )),
+            None => None,
+        };
         self.generator_step.reload(&self.models)
     }
 
@@ -234,31 +387,22 @@ impl Trainable for SganTrainer {
         run: &FinishedRun<'_, ValRecord>,
     ) -> Result<(Manifest, HashMap<String, Tensor>)> {
         self.generator_step.sync(&mut self.models)?;
-        let manifest = Manifest {
-            format_version: FORMAT_VERSION,
-            name: run.name.clone(),
-            version: format!("{}-s{}", run.created_at as u64, self.args.run.seed),
-            architecture: self.arch,
-            config: serde_json::to_value(&self.cfg)?,
-            time_step: 0.4,
-            obs_len: self.cfg.obs_len,
-            pred_len: self.cfg.pred_len,
-            qtc: self.data.qtc,
-            training: Some(TrainingInfo {
-                data: self.data_description(),
-                train_scenes: self.data.train_scenes.clone(),
-                train_windows: self.data.train.len(),
-                seed: self.args.run.seed,
-                iterations: run.iterations,
-                batch_size: self.args.batch_size,
-                seconds: run.seconds,
-                recipe: self.recipe(run.history)?,
-            }),
-            metrics: BTreeMap::new(),
-            created_at: run.created_at,
-            source_revision: source_revision(),
+        let training = TrainingInfo {
+            data: self.data_description(),
+            train_scenes: self.data.train_scenes.clone(),
+            train_windows: self.data.train.len(),
+            seed: self.args.run.seed,
+            iterations: run.iterations,
+            batch_size: self.args.batch_size,
+            seconds: run.seconds,
+            recipe: self.manifest_recipe(run.history)?,
         };
-        Ok((manifest, self.models.generator_tensors()?))
+        let manifest = self.manifest(&run.name, run.created_at, Some(training))?;
+        let tensors = match &self.best {
+            Some((_, best)) => best.clone(),
+            None => self.models.generator_tensors()?,
+        };
+        Ok((manifest, tensors))
     }
 
     /// Best of `--eval-samples`, scene protocol, through the same loader and predictor the server

@@ -26,6 +26,12 @@ pub struct ValRecord {
     pub g_l2: f64,
     /// The last iteration's G adversarial loss.
     pub g_adv: f64,
+    /// Best-of-K validation ADE, scene protocol (`--keep best-val`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ade_k: Option<f64>,
+    /// Best-of-K validation FDE, scene protocol (`--keep best-val`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fde_k: Option<f64>,
 }
 
 /// Social GAN's `check_accuracy` (one sample): mean per-step and final displacement over agents,

@@ -1,0 +1,108 @@
+//! Training-time augmentation of scene windows: a random rotation of the whole scene (full
+//! circle) and, with probability 1/2, a mirror image (y → −y before the rotation).
+//!
+//! Both keep every distance, speed and (mirror aside) every turn of the scene, so the QTC states
+//! behind the NeuroSyM weights are unchanged: QTC_C compares distances and sides, and a mirror
+//! swaps left and right, which maps each state to one with as many conceptual neighbours
+//! (the CND is symmetric in the sign of the side symbols). The weights of the original window
+//! are kept.
+
+use neurosym_core::rng::Rng;
+use neurosym_core::window::SceneWindow;
+
+/// How a window is transformed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Transform {
+    /// Rotation angle, radians.
+    pub angle: f64,
+    /// Mirror (y → −y) before rotating.
+    pub mirror: bool,
+}
+
+impl Transform {
+    /// Draws a transform: angle ~ U(0, 2π), then mirror with probability 1/2.
+    pub fn draw(rng: &mut Rng) -> Self {
+        let angle = rng.uniform(0.0, std::f64::consts::TAU);
+        let mirror = rng.uniform(0.0, 1.0) < 0.5;
+        Self { angle, mirror }
+    }
+
+    /// Applies the transform to a point (about the origin).
+    pub fn apply(&self, p: [f64; 2]) -> [f64; 2] {
+        let (x, y) = (p[0], if self.mirror { -p[1] } else { p[1] });
+        let (s, c) = self.angle.sin_cos();
+        [c * x - s * y, s * x + c * y]
+    }
+
+    /// A copy of `w` with every position transformed.
+    pub fn window(&self, w: &SceneWindow) -> SceneWindow {
+        SceneWindow {
+            positions: w.positions.iter().map(|&p| self.apply(p)).collect(),
+            ..w.clone()
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn window() -> SceneWindow {
+        SceneWindow {
+            source: 0,
+            start_frame: 0,
+            agent_ids: vec![1, 2],
+            positions: vec![
+                [0.0, 0.0],
+                [5.0, 1.0],
+                [0.4, 0.1],
+                [4.6, 1.2],
+                [0.8, 0.3],
+                [4.1, 1.2],
+            ],
+            non_linear: vec![false, false],
+        }
+    }
+
+    /// Displacements turn by the angle (and flip with the mirror); distances and speeds stay.
+    #[test]
+    fn transformed_windows_are_rotated_copies() {
+        let w = window();
+        let mut rng = Rng::new(3);
+        for _ in 0..20 {
+            let tr = Transform::draw(&mut rng);
+            let v = tr.window(&w);
+            for t in 0..3 {
+                for a in 0..2 {
+                    let (r0, r1) = (w.rel(t, a), v.rel(t, a));
+                    let m = [r0[0], if tr.mirror { -r0[1] } else { r0[1] }];
+                    let (s, c) = tr.angle.sin_cos();
+                    assert!((r1[0] - (c * m[0] - s * m[1])).abs() < 1e-12);
+                    assert!((r1[1] - (s * m[0] + c * m[1])).abs() < 1e-12);
+                }
+                let d = |w: &SceneWindow| {
+                    let (p, q) = (w.pos(t, 0), w.pos(t, 1));
+                    (p[0] - q[0]).hypot(p[1] - q[1])
+                };
+                assert!((d(&w) - d(&v)).abs() < 1e-12);
+            }
+        }
+    }
+
+    /// Over many draws both mirror states and the whole circle occur.
+    #[test]
+    fn draws_cover_the_circle_and_both_mirrors() {
+        let mut rng = Rng::new(9);
+        let draws: Vec<Transform> = (0..400).map(|_| Transform::draw(&mut rng)).collect();
+        let mirrored = draws.iter().filter(|t| t.mirror).count();
+        assert!((150..250).contains(&mirrored), "{mirrored} of 400 mirrored");
+        for q in 0..4 {
+            let lo = q as f64 * std::f64::consts::FRAC_PI_2;
+            let hi = lo + std::f64::consts::FRAC_PI_2;
+            assert!(
+                draws.iter().any(|t| (lo..hi).contains(&t.angle)),
+                "no angle in quadrant {q}"
+            );
+        }
+    }
+}
