@@ -14,8 +14,8 @@
 //! each of the ~15 ops allocates a new tensor. So:
 //! - the cell works **feature-major** (`(features, m)`, one column per sequence): the gate chunks are
 //!   contiguous row blocks;
-//! - the biases are summed once per forward and the input projection of a whole sequence can be
-//!   computed at once ([`LstmCell::input_gates_seq`]);
+//! - the biases are summed once per forward and the input projection is one product over all
+//!   columns ([`LstmCell::input_gates_fm`]);
 //! - for f32 on CPU the pointwise part (`gates, c -> h', c'`) is **one fused op** with its own backward,
 //!   with σ and tanh from an exp that the compiler can vectorise (Cephes' `expf` polynomial, about
 //!   1 ulp; `tanh(x) = 2σ(2x) − 1`). Other dtypes and devices use [`LstmCell::step_reference`], plain
