@@ -2,8 +2,8 @@
 //! family, the metadata every run has ([`CheckpointMeta`]), and the helpers that move candle
 //! variables in and out of named tensor maps.
 //!
-//! Which tensors a checkpoint holds, under which prefixes, is each trainable's business
-//! ([`crate::learner::Trainable::state`]); this module only writes and reads the file.
+//! Which tensors a checkpoint holds, under which prefixes, is each trainable's business (its
+//! `Trainable::state`); this module only writes and reads the file.
 
 use std::collections::HashMap;
 use std::path::Path;

@@ -1,6 +1,6 @@
 //! The one training loop of every model family: run files, resume, validation, checkpoints, the
 //! progress bar, `--stop-after` and the final model file, generic over a [`Trainable`] (the SGAN
-//! family's [`crate::sgan::SganTrainer`], DA-RNN's [`crate::darnn::DarnnTrainer`]).
+//! family's `sgan::SganTrainer`, DA-RNN's `darnn::DarnnTrainer`; this module knows neither).
 //!
 //! A run killed at any moment and restarted with `--resume` continues from its last checkpoint and
 //! ends with the same model file tensors as an uninterrupted run (single-threaded CPU): the loop
