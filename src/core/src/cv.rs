@@ -202,7 +202,7 @@ mod tests {
             speed_std: 0.0,
         };
         let b = none.predict(&obs, 2, 1, 2, 3, &mut Rng::new(1));
-        assert_eq!(b, vec![[2.0, 0.0], [3.0, 0.0]].repeat(3));
+        assert_eq!(b, [[2.0, 0.0], [3.0, 0.0]].repeat(3));
     }
 
     #[test]
@@ -211,9 +211,10 @@ mod tests {
         let obs = vec![[0.0, 0.0], [1.0, 0.0]];
         let a = ConstantVelocity::SCHOLLER.predict(&obs, 2, 1, 1, 4, &mut Rng::new(9));
         let mut rng = Rng::new(9);
-        for s in 0..4 {
-            let th = (rng.normal() * 25f64.to_radians()).sin_cos();
-            assert!((a[s][1] - 1.0 * th.0).abs() < 1e-15 && (a[s][0] - 1.0 - th.1).abs() < 1e-15);
+        assert_eq!(a.len(), 4);
+        for p in &a {
+            let (sin, cos) = (rng.normal() * 25f64.to_radians()).sin_cos();
+            assert!((p[1] - sin).abs() < 1e-15 && (p[0] - 1.0 - cos).abs() < 1e-15);
         }
     }
 

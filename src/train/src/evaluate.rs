@@ -138,3 +138,32 @@ pub fn evaluate_windows_with(
         gt_collisions: collisions.then(|| gt_cr.summary()),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use neurosym_core::cv::ConstantVelocity;
+    use neurosym_core::dataset::{EthUcyScene, Split, data_root};
+    use neurosym_core::window::WindowSet;
+    use neurosym_nets::predictor::CvPredictor;
+
+    #[test]
+    fn one_pass_equals_one_evaluation_per_protocol() -> Result<()> {
+        let cfg = WindowConfig::sgan(8);
+        let set = WindowSet::eth_ucy(&data_root(None), EthUcyScene::Eth, Split::Test, cfg)?;
+        let cv = CvPredictor::new(0.4, 8, 8).with_model(ConstantVelocity::SCHOLLER);
+        let both = [Protocol::Scene, Protocol::Agent];
+        let o = evaluate_windows_with(&cv, &set.windows, &cfg, 20, &both, true, 0, 0)?;
+        for (i, p) in both.into_iter().enumerate() {
+            let one = evaluate_windows(&cv, &set.windows, &cfg, 20, p, 0, 0)?;
+            assert_eq!(o.summaries[i], one);
+        }
+        let (c, g) = (
+            o.collisions.expect("asked"),
+            o.gt_collisions.expect("asked"),
+        );
+        assert_eq!(c.n_windows, g.n_windows);
+        assert!(c.n_windows > 0 && (0.0..=1.0).contains(&c.rate) && (0.0..=1.0).contains(&g.rate));
+        Ok(())
+    }
+}
