@@ -323,7 +323,7 @@ impl FastGeneratorStep {
                 p,
                 &inp,
                 &self.record.active,
-                &dpool,
+                dpool,
                 g,
                 d_enc_h,
                 &mut self.pool,
