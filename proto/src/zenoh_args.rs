@@ -54,6 +54,20 @@ pub struct ZenohArgs {
     /// --cfg 'transport/unicast/max_links:2' (repeatable; applied last, in order).
     #[arg(long, value_name = "KEY:VALUE")]
     pub cfg: Vec<String>,
+    /// File whose content (less a trailing newline) is the zenoh user/password password
+    /// (transport/auth/usrpwd/password), e.g. a compose or Kubernetes secret, so that it is
+    /// neither on the command line (where `ps` shows it) nor in the configuration file.
+    #[arg(long, env = "NEUROSYM_ZENOH_PASSWORD_FILE", value_name = "FILE")]
+    pub password_file: Option<PathBuf>,
+    /// The same password from the environment (NEUROSYM_ZENOH_PASSWORD); prefer it or
+    /// --password-file to --cfg, which puts it on the command line.
+    #[arg(
+        long,
+        env = "NEUROSYM_ZENOH_PASSWORD",
+        hide_env_values = true,
+        value_name = "PASSWORD"
+    )]
+    pub password: Option<String>,
 }
 
 /// A zenoh configuration that could not be built.
@@ -65,6 +79,14 @@ pub enum ZenohConfigError {
         /// The file.
         path: PathBuf,
         /// Zenoh's reason.
+        reason: String,
+    },
+    /// The password file could not be read.
+    #[error("zenoh password file {}: {reason}", path.display())]
+    PasswordFile {
+        /// The file.
+        path: PathBuf,
+        /// Why.
         reason: String,
     },
     /// A `--cfg` item has no `:`.
@@ -149,6 +171,22 @@ impl TryFrom<&ZenohArgs> for zenoh::Config {
         if args.no_multicast_scouting {
             insert(&mut config, "scouting/multicast/enabled", "false".into())?;
         }
+        let password = match &args.password_file {
+            Some(path) => Some(
+                std::fs::read_to_string(path)
+                    .map_err(|e| ZenohConfigError::PasswordFile {
+                        path: path.clone(),
+                        reason: e.to_string(),
+                    })?
+                    .trim_end_matches(['\r', '\n'])
+                    .to_string(),
+            ),
+            None => args.password.clone(),
+        };
+        if let Some(password) = password {
+            let value = serde_json::Value::from(password).to_string();
+            insert(&mut config, "transport/auth/usrpwd/password", value)?;
+        }
         for item in &args.cfg {
             let (key, value) = item
                 .split_once(':')
@@ -188,6 +226,31 @@ mod tests {
         assert!(matches!(
             zenoh::Config::try_from(&bad),
             Err(ZenohConfigError::NotKeyValue { .. })
+        ));
+        Ok(())
+    }
+
+    #[test]
+    fn the_password_comes_from_its_file() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
+        // No tempfile in this crate's dev-dependencies: a file named after the process.
+        let path = std::env::temp_dir().join(format!("neurosym-password-{}", std::process::id()));
+        std::fs::write(&path, "s3cret\n")?;
+        let args = ZenohArgs {
+            password_file: Some(path.clone()),
+            password: Some("ignored: the file wins".into()),
+            ..ZenohArgs::default()
+        };
+        let config = zenoh::Config::try_from(&args);
+        std::fs::remove_file(&path)?;
+        let set = config?.get_json("transport/auth/usrpwd/password")?;
+        assert!(set.contains("s3cret") || set.contains('*'), "{set}");
+        let missing = ZenohArgs {
+            password_file: Some(path),
+            ..ZenohArgs::default()
+        };
+        assert!(matches!(
+            zenoh::Config::try_from(&missing),
+            Err(ZenohConfigError::PasswordFile { .. })
         ));
         Ok(())
     }

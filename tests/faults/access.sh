@@ -50,6 +50,10 @@ command -v openssl >/dev/null || die "openssl missing"
 "$ROOT/deploy/tls/make-certs.sh" "$WORK/other" >/dev/null # another CA, same names
 PASS="p-$RANDOM$RANDOM"
 printf 'neurosym-server:%s\nplanner:%s\nmonitor:%s\n' "$PASS" "$PASS" "$PASS" >"$WORK/credentials.txt"
+# The password reaches the server and the clients through a file (never their command lines).
+printf '%s\n' "$PASS" >"$WORK/password"
+chmod 600 "$WORK/password"
+export NEUROSYM_ZENOH_PASSWORD_FILE="$WORK/password"
 T="$WORK/tls"
 q() { printf '"%s"' "$1"; } # a JSON string for --cfg
 
@@ -66,7 +70,6 @@ ip netns exec "$NS" "$BIN/neurosym-server" -c "$ROOT/deploy/zenoh-server-secure.
   --cfg "transport/link/tls/root_ca_certificate:$(q "$T/ca.pem")" \
   --cfg "transport/link/tls/connect_certificate:$(q "$T/neurosym-server.pem")" \
   --cfg "transport/link/tls/connect_private_key:$(q "$T/neurosym-server-key.pem")" \
-  --cfg "transport/auth/usrpwd/password:$(q "$PASS")" \
   >"$WORK/server.log" 2>&1 &
 PID[server]=$!
 
@@ -79,7 +82,6 @@ as() {
     --cfg "transport/link/tls/root_ca_certificate:$(q "$T/ca.pem")"
     --cfg "transport/link/tls/connect_certificate:$(q "$T/neurosym-client.pem")"
     --cfg "transport/link/tls/connect_private_key:$(q "$T/neurosym-client-key.pem")"
-    --cfg "transport/auth/usrpwd/password:$(q "$PASS")"
   )
   while [ $# -gt 0 ] && [ "$1" != -- ]; do args+=("$1"); shift; done
   [ $# -gt 0 ] && shift

@@ -1,7 +1,14 @@
 //! The control queries: models, health and stats answer JSON, whatever the query's encoding.
 
-use neurosym_e2e::{crowd, install_reference, sgan_pooling_file, start_server, test_config};
-use neurosym_proto::{Codec, HealthStatus, ModelList, keys};
+use std::net::SocketAddr;
+use std::time::Duration;
+
+use neurosym_e2e::{
+    crowd, install_model, install_reference, sgan_pooling_file, start_server, test_config,
+};
+use neurosym_proto::{Codec, Health, HealthStatus, ModelList, keys};
+use neurosym_server::ServeConfig;
+use neurosym_testkit::eventually;
 
 type TestResult = anyhow::Result<()>;
 
@@ -76,4 +83,40 @@ async fn models_health_and_stats_answer_json() -> TestResult {
     let raw = server.stats_json().await?;
     assert_eq!(raw["model_reloads"]["ok"], 1, "{raw}");
     server.stop().await
+}
+
+/// `neurosym-server probe`'s library half, off the async workers (it is blocking std I/O).
+async fn probe(addr: SocketAddr) -> anyhow::Result<Health> {
+    tokio::task::spawn_blocking(move || neurosym_server::probe(addr, Duration::from_secs(2)))
+        .await?
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn probe_answers_for_its_own_replica_and_reports_a_rejected_file() -> TestResult {
+    let dir = tempfile::tempdir()?;
+    let addr = std::net::TcpListener::bind("127.0.0.1:0")?.local_addr()?;
+    let cfg = ServeConfig {
+        probe_listen: Some(addr),
+        ..test_config(dir.path())
+    };
+    let server = start_server(cfg).await?;
+    let health = probe(addr).await?;
+    assert_eq!(
+        (health.status, health.zid.as_str(), health.models),
+        (HealthStatus::Ok, server.zid.as_str(), 1)
+    );
+
+    install_model(dir.path(), "broken", b"not a model file")?;
+    eventually("the probe reports the rejected file", || async {
+        let health = probe(addr).await?;
+        Ok((health.status == HealthStatus::Degraded).then_some(()))
+    })
+    .await?;
+
+    server.stop().await?;
+    assert!(
+        probe(addr).await.is_err(),
+        "a stopped server answers no probe"
+    );
+    Ok(())
 }

@@ -28,7 +28,8 @@ enum Command {
     Predict(cli::predict::PredictArgs),
     /// List the models the servers serve.
     Models(cli::control::ControlArgs),
-    /// Show the health of every server replica.
+    /// Show the health of every server replica; exits 1 unless at least one answers and every
+    /// one that answers is `ok`.
     Health(cli::control::ControlArgs),
     /// Show the counters and latencies of one or every server replica.
     Stats(cli::control::StatsArgs),

@@ -4,6 +4,7 @@
 //! Precedence, lowest first: built-in defaults, the TOML file (`--serve-config`), environment
 //! variables, flags. `deploy/server.example.toml` lists every key with its default.
 
+use std::net::SocketAddr;
 use std::num::NonZeroUsize;
 use std::path::{Path, PathBuf};
 
@@ -45,6 +46,10 @@ pub struct ServeConfig {
     pub resample: ResampleConfig,
     /// The built-in constant-velocity model `cv`.
     pub cv: CvConfig,
+    /// Where to answer container health probes (`neurosym-server probe`), e.g.
+    /// `127.0.0.1:7449`; none by default (a fixed port would collide between replicas sharing a
+    /// network namespace).
+    pub probe_listen: Option<SocketAddr>,
 }
 
 impl Default for ServeConfig {
@@ -63,6 +68,7 @@ impl Default for ServeConfig {
             limits: Limits::default(),
             resample: ResampleConfig::default(),
             cv: CvConfig::default(),
+            probe_listen: None,
         }
     }
 }

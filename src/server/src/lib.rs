@@ -10,7 +10,7 @@
 //! # Layout
 //!
 //! The modules are private; the API is [`run`], its [`ServeConfig`] (with [`ServeArgs`], the
-//! flags that override it, and [`ZenohArgs`]) and [`shutdown_signal`].
+//! flags that override it, and [`ZenohArgs`]), [`shutdown_signal`] and [`probe()`].
 //!
 //! - `config`: [`ServeConfig`], every setting, from a TOML file.
 //! - `serve_args`: [`ServeArgs`], the flags / `NEUROSYM_*` variables that override it.
@@ -30,6 +30,8 @@
 //! - `watcher`: `Watcher`, the models-folder poller (hot reload).
 //! - `stats`: `ServerStats`, counters and HDR latency histograms.
 //! - `shutdown`: [`shutdown_signal`] and the `Shutdown` listener.
+//! - `probe`: the container health probe: a local listener answering this replica's health,
+//!   and [`probe()`], its client (`neurosym-server probe`).
 //!
 //! # Threads
 //!
@@ -44,6 +46,7 @@ mod error;
 mod forecast;
 mod interaction;
 mod prepare;
+mod probe;
 mod queue;
 mod registry;
 mod reply;
@@ -56,6 +59,7 @@ mod worker;
 
 pub use config::{ConfigError, CvConfig, Limits, ResampleConfig, ServeConfig};
 pub use neurosym_proto::zenoh_args::{ZenohArgs, ZenohConfigError, ZenohMode};
+pub use probe::probe;
 pub use serve_args::ServeArgs;
 pub use service::run;
 pub use shutdown::shutdown_signal;

@@ -3,6 +3,7 @@
 //!
 //! Every flag is optional; its help text states the default and the trade-off.
 
+use std::net::SocketAddr;
 use std::num::NonZeroUsize;
 use std::path::PathBuf;
 
@@ -108,6 +109,11 @@ pub struct ServeArgs {
     /// [default: 0.05].
     #[arg(long, env = "NEUROSYM_CV_SPEED_STD", value_name = "STD")]
     pub cv_speed_std: Option<f64>,
+    /// Answer container health probes (`neurosym-server probe`) on this address, e.g.
+    /// 127.0.0.1:7449; keep it on loopback, the answer is for this container only
+    /// [default: none].
+    #[arg(long, env = "NEUROSYM_PROBE_LISTEN", value_name = "ADDR")]
+    pub probe_listen: Option<SocketAddr>,
 }
 
 impl ServeArgs {
@@ -151,6 +157,9 @@ impl ServeArgs {
         set(&mut cfg.resample.short_history, &self.short_history);
         set(&mut cfg.cv.angle_std_deg, &self.cv_angle_std_deg);
         set(&mut cfg.cv.speed_std, &self.cv_speed_std);
+        if self.probe_listen.is_some() {
+            cfg.probe_listen = self.probe_listen;
+        }
     }
 }
 

@@ -121,6 +121,22 @@ async fn serve(
             return Err(e);
         }
     };
+    // The probe answers until the very end, so a draining replica reports `draining`.
+    let probe = match cfg.probe_listen {
+        Some(addr) => {
+            let service = service.clone();
+            match crate::probe::listen(addr, move || service.health()).await {
+                Ok(probe) => Some(probe),
+                Err(e) => {
+                    // Dropping `declared` undeclares the queryables and the token.
+                    ctx.queue.close();
+                    let _ = tokio::task::spawn_blocking(move || workers.join()).await;
+                    return Err(e);
+                }
+            }
+        }
+        None => None,
+    };
     let (notify_shutdown, _) = broadcast::channel::<()>(1);
     let (tasks_done_tx, mut tasks_done) = mpsc::channel::<()>(1);
     {
@@ -165,6 +181,9 @@ async fn serve(
         if let Err(e) = queryable.undeclare().await {
             warn!(cause = %e, "undeclaring a queryable failed");
         }
+    }
+    if let Some(probe) = probe {
+        probe.abort();
     }
     Ok(())
 }
@@ -300,6 +319,12 @@ impl Service {
     }
 
     fn on_health(&self, query: Query) {
+        reply_json(&query, keys::HEALTH, &self.health());
+    }
+
+    /// This replica's health: `draining` once shutdown began, `degraded` with a rejected model
+    /// file or a nearly full queue, else `ok`.
+    fn health(&self) -> Health {
         let ctx = &self.ctx;
         let catalog = ctx.registry.snapshot();
         let (depth, capacity) = (ctx.queue.len(), ctx.queue.capacity());
@@ -313,7 +338,7 @@ impl Service {
             HealthStatus::Ok
         };
         let to_u32 = |n: usize| u32::try_from(n).unwrap_or(u32::MAX);
-        let health = Health {
+        Health {
             version: PROTOCOL_VERSION,
             status,
             zid: self.zid.clone(),
@@ -322,8 +347,7 @@ impl Service {
             queue_depth: to_u32(depth),
             queue_capacity: to_u32(capacity),
             workers: to_u32(ctx.cfg.workers.get()),
-        };
-        reply_json(&query, keys::HEALTH, &health);
+        }
     }
 
     fn on_stats(&self, query: Query) {

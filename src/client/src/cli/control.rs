@@ -4,7 +4,7 @@
 use std::io::{self, Write};
 
 use clap::Args;
-use neurosym_proto::{Codec, Health, LatencySummary, ModelList, Stats};
+use neurosym_proto::{Codec, Health, HealthStatus, LatencySummary, ModelList, Stats};
 use serde::Serialize;
 
 use super::online::{ConnectArgs, OutputFormat};
@@ -156,7 +156,9 @@ pub async fn models(args: &ControlArgs, mut out: impl Write) -> anyhow::Result<u
     Ok(0)
 }
 
-/// `neurosym health`: every replica that answers within the timeout.
+/// `neurosym health`: every replica that answers within the timeout. Exit code 0 when at least
+/// one answers and all that answer are `ok`; 1 when none answers or any is `degraded` or
+/// `draining` (the list is printed either way).
 pub async fn health(args: &ControlArgs, mut out: impl Write) -> anyhow::Result<u8> {
     let client = args.connect.connect(Codec::Json, false).await?;
     let mut replicas = client.health().await?;
@@ -165,7 +167,13 @@ pub async fn health(args: &ControlArgs, mut out: impl Write) -> anyhow::Result<u
         OutputFormat::Table => write_health(&replicas, &mut out)?,
         OutputFormat::Json => write_json(&replicas, &mut out)?,
     }
-    Ok(0)
+    Ok(health_exit_code(&replicas))
+}
+
+/// The exit code of `neurosym health` for these replies (see [`health`]).
+pub fn health_exit_code(replicas: &[Health]) -> u8 {
+    let all_ok = replicas.iter().all(|h| h.status == HealthStatus::Ok);
+    u8::from(replicas.is_empty() || !all_ok)
 }
 
 /// `neurosym stats`: one replica (`--zid`) or every replica that answers.
@@ -181,4 +189,31 @@ pub async fn stats(args: &StatsArgs, mut out: impl Write) -> anyhow::Result<u8> 
         OutputFormat::Json => write_json(&replicas, &mut out)?,
     }
     Ok(0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn replica(status: HealthStatus) -> Health {
+        Health {
+            version: 1,
+            status,
+            zid: "z".into(),
+            uptime_s: 1.0,
+            models: 1,
+            queue_depth: 0,
+            queue_capacity: 8,
+            workers: 1,
+        }
+    }
+
+    #[test]
+    fn health_exits_non_zero_unless_every_replica_is_ok() {
+        use HealthStatus::{Degraded, Draining, Ok};
+        assert_eq!(health_exit_code(&[replica(Ok), replica(Ok)]), 0);
+        assert_eq!(health_exit_code(&[replica(Ok), replica(Degraded)]), 1);
+        assert_eq!(health_exit_code(&[replica(Draining)]), 1);
+        assert_eq!(health_exit_code(&[]), 1);
+    }
 }

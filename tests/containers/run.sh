@@ -1,0 +1,296 @@
+#!/usr/bin/env bash
+# Container tests: builds the images (deploy/docker/build.sh), brings up deploy/compose.yaml
+# (zenohd + 2 replicas, on a 10.88.x.0/24 network of its own) and checks, from a planner on the
+# host that connects to the router:
+#
+#   predict   the neurosym CLI and the Python client get forecasts through the router
+#   kill      `docker kill` of replica 1 under open-loop load (then started again): none lost
+#   rolling   `docker restart` of replica 1, then replica 2, under load: none lost
+#   train     the trainer container writes a model into the volume under load: both replicas
+#             serve it (2 models each) within the poll interval of the file appearing, none lost
+#   degraded  a corrupt file in the volume: both replicas' probes fail, docker says `unhealthy`;
+#             removed: `healthy` again
+#   drain     `docker stop` of a replica with a full queue: its probe answers `draining` (exit 1)
+#             while it drains, it exits within the grace period, none lost
+#
+# Exit 0: every check passed, or no container engine can run here (SKIPPED, loudly); 1: a check
+# failed; 2: a setup error. Everything it started is torn down at the end (containers, network,
+# volume, and dockerd if this script started it).
+#
+# Needs: docker (installed with apt-get when missing: docker.io, docker-compose), jq, python3 with
+# eclipse-zenoh, the release binaries ($NEUROSYM_BIN, default $CARGO_TARGET_DIR/release) and
+# zenohd 1.10.2 ($ZENOHD).
+set -euo pipefail
+
+ROOT="$(cd "$(dirname "$0")/../.." && pwd)"
+BIN="${NEUROSYM_BIN:-${CARGO_TARGET_DIR:-$ROOT/target}/release}"
+RATE="${CT_RATE:-40}"
+TAG="${CT_TAG:-$$}"
+PROJECT="nsym-ct-$TAG"
+NET3="$((TAG % 200 + 20))"
+export NEUROSYM_TAG="ct"
+export NEUROSYM_SUBNET="10.88.$NET3.0/24"
+export NEUROSYM_ROUTER_IP="10.88.$NET3.2"
+export NEUROSYM_ROUTER_PUBLISH="127.0.0.1:" # a free host port (the test uses the router's IP)
+ROUTER="tcp/$NEUROSYM_ROUTER_IP:7447"
+POLL_MS=500 # NEUROSYM_POLL_INTERVAL_MS in deploy/compose.yaml
+
+log() { printf '[containers %s] %s\n' "$(date -u +%H:%M:%S)" "$*" >&2; }
+die() { log "error: $*"; exit 2; }
+skip() {
+  log "************************************************************************"
+  log "SKIPPED: $*"
+  log "************************************************************************"
+  exit 0
+}
+
+# ---- the engine: use a running one, else start dockerd (and stop it at the end) ----
+STARTED_DOCKERD=""
+if ! command -v docker >/dev/null || ! command -v docker-compose >/dev/null; then
+  if command -v apt-get >/dev/null; then
+    log "installing docker.io and docker-compose"
+    { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq docker.io docker-compose; } \
+      >/tmp/nsym-ct-apt.log 2>&1 || skip "cannot install docker (see /tmp/nsym-ct-apt.log)"
+  else
+    skip "no docker and no apt-get to install it"
+  fi
+fi
+if ! docker info >/dev/null 2>&1; then
+  command -v dockerd >/dev/null || skip "no docker daemon running and no dockerd to start"
+  log "starting dockerd"
+  dockerd >/tmp/nsym-ct-dockerd.log 2>&1 &
+  STARTED_DOCKERD=$!
+  for _ in $(seq 1 60); do docker info >/dev/null 2>&1 && break; sleep 0.5; done
+  if ! docker info >/dev/null 2>&1; then
+    kill "$STARTED_DOCKERD" 2>/dev/null || true
+    skip "dockerd does not start here: $(tail -2 /tmp/nsym-ct-dockerd.log | tr '\n' ' ')"
+  fi
+fi
+compose() { docker-compose -p "$PROJECT" -f "$ROOT/deploy/compose.yaml" "$@"; }
+
+command -v jq >/dev/null || die "jq missing"
+for b in neurosym-server neurosym neurosym-train; do [ -x "$BIN/$b" ] || die "$BIN/$b missing (cargo build --release)"; done
+python3 -c 'import zenoh' 2>/dev/null || die "python3 has no eclipse-zenoh (pip install -r examples/python/requirements.txt)"
+
+WORK="$(mktemp -d /tmp/nsym-containers.XXXXXX)"
+declare -A PID=()
+cleanup() {
+  set +e
+  for name in "${!PID[@]}"; do kill -KILL "${PID[$name]}" 2>/dev/null; wait "${PID[$name]}" 2>/dev/null; done
+  if [ -n "${KEEP_WORK:-}" ]; then compose logs --no-color >"$WORK/compose.log" 2>&1; fi
+  compose --profile train --profile load down -v --remove-orphans >/dev/null 2>&1
+  if [ -n "$STARTED_DOCKERD" ]; then kill "$STARTED_DOCKERD"; wait "$STARTED_DOCKERD" 2>/dev/null; fi
+  [ -n "${KEEP_WORK:-}" ] || rm -rf "$WORK"
+}
+trap cleanup EXIT
+trap 'exit 2' INT TERM
+
+log "building the images"
+TAG="$NEUROSYM_TAG" NEUROSYM_BIN="$BIN" "$ROOT/deploy/docker/build.sh" 2>&1 | tee "$WORK/images.txt" >&2
+server_mb="$(docker image inspect -f '{{.Size}}' "neurosym-server:$NEUROSYM_TAG" | awk '{ printf "%.1f", $1 / 1e6 }')"
+
+client() { "$BIN/neurosym" "$1" -c "$ROOT/deploy/zenoh-client.json5" -e "$ROUTER" "${@:2}"; }
+container() { echo "${PROJECT}_$1_1"; }
+docker_health() { docker inspect -f '{{.State.Health.Status}}' "$(container "$1")" 2>/dev/null || echo gone; }
+
+# wait_for WHAT SECONDS CMD...: polls CMD every 0.2 s until it succeeds.
+wait_for() {
+  local what="$1" deadline=$((SECONDS + $2)); shift 2
+  while [ "$SECONDS" -lt "$deadline" ]; do "$@" && return 0; sleep 0.2; done
+  log "timed out waiting for: $what"
+  return 1
+}
+health_is() { # JQ over `neurosym health --format json` (every replica, via the router)
+  local out
+  out="$(client health --format json --timeout-ms 1000 2>/dev/null || true)"
+  [ -n "$out" ] && jq -e "$1" >/dev/null 2>&1 <<<"$out"
+}
+both_healthy() { [ "$(docker_health server-1)" = healthy ] && [ "$(docker_health server-2)" = healthy ]; }
+settled() { both_healthy && health_is 'length == 2 and all(.[]; .status == "ok")'; }
+
+FAILED=0
+ROWS=()
+record() { # record CHECK RESULT DETAILS
+  ROWS+=("| $1 | $3 | $2 |")
+  log "$1: $2 ($3)"
+  [ "$2" = PASS ] || FAILED=1
+}
+
+# load_start NAME SECONDS [ARGS...]: open-loop load from the host through the router.
+load_start() {
+  local name="$1" secs="$2"; shift 2
+  client load --rate "$RATE" --duration "$secs" --warmup 1 --retries 1 --timeout-ms 2000 \
+    --samples 4 --format json "$@" >"$WORK/$name.json" 2>"$WORK/$name.load.log" &
+  PID[load]=$!
+}
+# load_check NAME: waits for the load run; PASS when none lost and every query got a forecast.
+load_check() {
+  local name="$1" out="$WORK/$1.json" extra="${2:-}"
+  if ! wait "${PID[load]}"; then
+    unset 'PID[load]'
+    record "$name" FAIL "the load run failed: $(tail -2 "$WORK/$name.load.log" | tr '\n' ' ')"; return
+  fi
+  unset 'PID[load]'
+  local sent ok lost codes lat verdict=PASS
+  sent=$(jq .sent "$out"); ok=$(jq .ok "$out"); lost=$(jq '.errors.lost // 0' "$out")
+  codes=$(jq -r '[.errors | to_entries[] | "\(.key) \(.value)"] | join(", ")' "$out")
+  lat=$(jq -r '.latency_us | "p50 \(.p50 / 1000 | floor) / p99 \(.p99 / 1000 | floor) / max \(.max / 1000 | floor) ms"' "$out")
+  { [ "$lost" -eq 0 ] && [ "$ok" -eq "$sent" ]; } || verdict=FAIL
+  record "$name" "$verdict" "sent $sent, forecasts $ok, failed/lost [${codes:-none}], $lat$extra"
+}
+
+# ---- up ----
+log "compose up: router + 2 replicas on $NEUROSYM_SUBNET"
+compose up -d >"$WORK/up.log" 2>&1 || { cat "$WORK/up.log" >&2; die "compose up failed"; }
+wait_for "both replicas healthy and ok through the router" 60 settled ||
+  { KEEP_WORK=1; die "the stack did not come up (KEEP_WORK=1 keeps $WORK)"; }
+ro="$(docker inspect -f 'read-only root fs {{.HostConfig.ReadonlyRootfs}}, user {{.Config.User}}' "$(container server-1)")"
+
+# ---- predict: CLI and Python through the router ----
+SCENE="$ROOT/examples/scene-crossing.json"
+n=0
+for i in $(seq 1 10); do
+  client predict --scene "$SCENE" --format json --timeout-ms 2000 >"$WORK/predict-$i.json" 2>&1 &&
+    jq -e '.agents | length == 4' "$WORK/predict-$i.json" >/dev/null && n=$((n + 1))
+done
+[ "$n" = 10 ] && v=PASS || v=FAIL
+record "predict (CLI)" "$v" "$n / 10 forecasts of 4 agents"
+n=0
+for i in $(seq 1 10); do
+  python3 "$ROOT/examples/python/planner_client.py" --scene "$SCENE" --format json -m client \
+    -e "$ROUTER" --no-multicast-scouting >"$WORK/python-$i.json" 2>&1 &&
+    jq -e '.agents | length == 4' "$WORK/python-$i.json" >/dev/null && n=$((n + 1))
+done
+[ "$n" = 10 ] && v=PASS || v=FAIL
+record "predict (Python)" "$v" "$n / 10 forecasts of 4 agents"
+
+# ---- kill: docker kill under load, started again 2 s later ----
+load_start kill 12
+sleep 5
+docker kill "$(container server-1)" >/dev/null
+sleep 2
+docker start "$(container server-1)" >/dev/null
+load_check kill
+wait_for "settled after kill" 60 settled || record kill FAIL "replicas did not settle"
+
+# ---- rolling: docker restart of each replica in turn, under load ----
+load_start rolling 30
+sleep 3
+t0=$SECONDS
+for s in server-1 server-2; do
+  docker restart -t 10 "$(container "$s")" >/dev/null
+  wait_for "$s healthy again" 30 both_healthy || break
+done
+roll_s=$((SECONDS - t0))
+load_check rolling ", both restarted in ${roll_s} s"
+wait_for "settled after rolling" 60 settled || record rolling FAIL "replicas did not settle"
+
+# ---- train: the trainer writes trained.safetensors into the volume, under load ----
+VOLUME_DIR="$(docker volume inspect -f '{{.Mountpoint}}' "${PROJECT}_models")"
+# A tiny run (the compose file's own command trains longer): the point is the file's path.
+load_start train 45
+t0=$(date +%s.%N)
+compose --profile train run --rm trainer train sgan --arch neurosym-sgan --dataset zara1 \
+  --pred-len 12 --iterations 10 --max-windows 256 --final-eval none \
+  --out /models/trained.safetensors >"$WORK/trainer.log" 2>&1 &
+PID[trainer]=$!
+seen_file="" seen_both=""
+deadline=$((SECONDS + 40))
+while [ "$SECONDS" -lt "$deadline" ]; do
+  [ -z "$seen_file" ] && [ -f "$VOLUME_DIR/trained.safetensors" ] && seen_file=$(date +%s.%N)
+  if [ -n "$seen_file" ] && health_is 'length == 2 and all(.[]; .models == 2 and .status == "ok")'; then
+    seen_both=$(date +%s.%N); break
+  fi
+  sleep 0.1
+done
+wait "${PID[trainer]}" || log "the trainer failed: $(tail -3 "$WORK/trainer.log")"
+unset 'PID[trainer]'
+if [ -n "$seen_both" ]; then
+  lag_ms=$(awk -v a="$seen_file" -v b="$seen_both" 'BEGIN { printf "%d", (b - a) * 1000 }')
+  train_s=$(awk -v a="$t0" -v b="$seen_file" 'BEGIN { printf "%d", b - a }')
+  extra=", model written after ${train_s} s, both replicas serve it ${lag_ms} ms later (poll ${POLL_MS} ms)"
+  load_check train "$extra"
+  # Seen within a poll, plus the time one health round takes.
+  [ "$lag_ms" -le $((POLL_MS + 1500)) ] || record "train (poll bound)" FAIL "$lag_ms ms > poll + 1.5 s"
+else
+  load_check train
+  record "train (new model)" FAIL "the replicas never served the trained model"
+fi
+wait_for "settled after train" 60 settled || record train FAIL "replicas did not settle"
+
+# ---- degraded: a corrupt model file makes both replicas degraded, so docker says unhealthy ----
+head -c 4096 /dev/urandom >"$VOLUME_DIR/corrupt.safetensors.tmp"
+mv "$VOLUME_DIR/corrupt.safetensors.tmp" "$VOLUME_DIR/corrupt.safetensors"
+t0=$SECONDS
+probe_rc=0
+unhealthy() { [ "$(docker_health server-1)" = unhealthy ] && [ "$(docker_health server-2)" = unhealthy ]; }
+if wait_for "both unhealthy" 30 unhealthy; then
+  to_bad=$((SECONDS - t0))
+  docker exec "$(container server-1)" neurosym-server probe >"$WORK/probe-degraded.json" 2>&1 || probe_rc=$?
+  status=$(jq -r .status "$WORK/probe-degraded.json" 2>/dev/null || echo "?")
+  health_rc=0; client health --timeout-ms 1000 >/dev/null 2>&1 || health_rc=$?
+  rm "$VOLUME_DIR/corrupt.safetensors"
+  t0=$SECONDS
+  if wait_for "both healthy again" 30 both_healthy && [ "$probe_rc" = 1 ] && [ "$status" = degraded ] && [ "$health_rc" = 1 ]; then
+    record degraded PASS "unhealthy after ${to_bad} s; probe exit $probe_rc ($status); neurosym health exit $health_rc; healthy $((SECONDS - t0)) s after the file went"
+  else
+    record degraded FAIL "probe exit $probe_rc ($status), neurosym health exit $health_rc, $(docker_health server-1)/$(docker_health server-2)"
+  fi
+else
+  rm -f "$VOLUME_DIR/corrupt.safetensors"
+  record degraded FAIL "not unhealthy within 30 s: $(docker_health server-1)/$(docker_health server-2)"
+fi
+wait_for "settled after degraded" 60 settled || record degraded FAIL "replicas did not settle"
+
+# ---- drain: docker stop of a replica with a full queue of heavy queries ----
+# More than the replicas can serve (the trained SGAN, 32 agents, K = 40, 400/s), so the queue is
+# full (64, deploy/compose.yaml) when the stop comes: draining it takes seconds, during which the
+# probe must say `draining`.
+client load --rate 400 --duration 8 --warmup 0 --retries 1 --timeout-ms 8000 --model trained \
+  --agents 32 --samples 40 --format json >"$WORK/drain.json" 2>"$WORK/drain.load.log" &
+PID[load]=$!
+sleep 3
+t0=$(date +%s.%N)
+docker stop -t 10 "$(container server-1)" >/dev/null &
+stopper=$!
+draining=0 polls=0 states=""
+while kill -0 "$stopper" 2>/dev/null; do
+  out="$(docker exec "$(container server-1)" neurosym-server probe 2>/dev/null)" && rc=0 || rc=$?
+  polls=$((polls + 1))
+  if [ "$rc" = 1 ] && [ "$(jq -r .status <<<"$out" 2>/dev/null)" = draining ]; then draining=$((draining + 1)); fi
+  s="$(docker_health server-1)"; case " $states " in *" $s "*) ;; *) states="$states $s";; esac
+done
+wait "$stopper"
+stop_ms=$(awk -v a="$t0" -v b="$(date +%s.%N)" 'BEGIN { printf "%d", (b - a) * 1000 }')
+exit_code="$(docker inspect -f '{{.State.ExitCode}}' "$(container server-1)")"
+wait "${PID[load]}" || true
+unset 'PID[load]'
+sent=$(jq .sent "$WORK/drain.json" 2>/dev/null || echo 0)
+lost=$(jq '.errors.lost // 0' "$WORK/drain.json" 2>/dev/null || echo "?")
+codes=$(jq -r '[.errors | to_entries[] | "\(.key) \(.value)"] | join(", ")' "$WORK/drain.json" 2>/dev/null || echo "?")
+detail="stopped in ${stop_ms} ms (grace 10 s), exit code $exit_code; probe said draining in $draining of $polls polls; docker health seen:$states; load sent $sent, lost $lost [${codes:-none}]"
+if [ "$exit_code" = 0 ] && [ "$stop_ms" -lt 10000 ] && [ "$draining" -ge 1 ] && [ "$lost" = 0 ]; then
+  record drain PASS "$detail"
+else
+  record drain FAIL "$detail"
+fi
+docker start "$(container server-1)" >/dev/null
+wait_for "settled after drain" 60 settled || record drain FAIL "replicas did not settle"
+
+{
+  echo "Container tests ($(date -u +%Y-%m-%dT%H:%MZ)): deploy/compose.yaml (zenohd + 2 replicas, cpus 1,"
+  echo "workers 1, $ro), network $NEUROSYM_SUBNET; planner on the host;"
+  echo "open loop ${RATE}/s, one retry, per-attempt timeout 2000 ms, K = 4. Server image ${server_mb} MB."
+  echo
+  echo "| check | counts | result |"
+  echo "|---|---|---|"
+  printf '%s\n' "${ROWS[@]}"
+} >"$WORK/report.md"
+cat "$WORK/report.md"
+cp "$WORK/report.md" "${CARGO_TARGET_DIR:-$ROOT/target}/containers-report.md" 2>/dev/null || true
+if [ "$FAILED" -ne 0 ]; then
+  KEEP_WORK=1
+  log "FAILED; logs kept in $WORK"
+  exit 1
+fi
+log "all container checks passed"
