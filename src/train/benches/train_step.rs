@@ -1,8 +1,10 @@
 //! One training iteration exactly as `neurosym-train train sgan` runs it ([`Trainable::step`] of
-//! [`SganTrainer`]: a D step then a G step, each on a batch of 64 scenes of the zara1 leave-one-out
-//! training split, best of 20, pred 12) for SGAN and NeuroSyM-SGAN (q = 0.01): the cost behind
-//! docs/training.md. Every timed call starts from the same loader and RNG state, so it draws the
-//! same two batches and noise, while the weights keep training as in a run. Run with
+//! [`SganTrainer`] with the default recipe: the discriminator off, so one G step on a batch of 64
+//! scenes of the zara1 leave-one-out training split, best of 20, pred 12) for SGAN, NeuroSyM-SGAN
+//! (q = 0.01) and the constant-alpha ablation on the fast backend, and SGAN and NeuroSyM-SGAN on
+//! the candle backend beside them: the cost behind docs/training.md. Every timed call starts from
+//! the same loader and RNG state, so it draws the same batch and noise, while the weights keep
+//! training as in a run. Run with
 //! `RAYON_NUM_THREADS=1 cargo bench -p neurosym-train --bench train_step`.
 
 use std::hint::black_box;
@@ -20,13 +22,15 @@ struct Cli {
     args: SganArgs,
 }
 
-/// The trainer of `train sgan --arch <arch> --dataset zara1` with the default recipe, and the
-/// run's RNG after its init.
-fn trainer(arch: &str) -> (SganTrainer, Rng) {
+/// The trainer of `train sgan --arch <arch> --backend <backend> --dataset zara1` with the default
+/// recipe (discriminator off), and the run's RNG after its init.
+fn trainer(arch: &str, backend: &str) -> (SganTrainer, Rng) {
     let argv = [
         "sgan",
         "--arch",
         arch,
+        "--backend",
+        backend,
         "--dataset",
         "zara1",
         "--qtc-threshold",
@@ -51,8 +55,14 @@ fn bench(c: &mut Criterion) {
         .sample_size(10)
         .measurement_time(Duration::from_secs(40))
         .warm_up_time(Duration::from_secs(5));
-    for (name, arch) in [("sgan", "sgan"), ("neurosym_sgan", "neurosym-sgan")] {
-        let (mut trainer, rng) = trainer(arch);
+    for (name, arch, backend) in [
+        ("sgan/fast", "sgan", "fast"),
+        ("neurosym_sgan/fast", "neurosym-sgan", "fast"),
+        ("neurosym_sgan_const/fast", "neurosym-sgan-const", "fast"),
+        ("sgan/candle", "sgan", "candle"),
+        ("neurosym_sgan/candle", "neurosym-sgan", "candle"),
+    ] {
+        let (mut trainer, rng) = trainer(arch, backend);
         let loader = trainer.loader();
         group.bench_function(name, |b| {
             b.iter_batched_ref(
