@@ -12,6 +12,8 @@
 #             removed: `healthy` again
 #   drain     `docker stop` of a replica with a full queue: its probe answers `draining` (exit 1)
 #             while it drains, it exits within the grace period, none lost
+#   tls       the stack again with deploy/compose.tls.yaml (fresh certificates, compose secrets):
+#             a planner with the password in a file gets forecasts; a plain TCP one does not
 #
 # Exit 0: every check passed, or no container engine can run here (SKIPPED, loudly); 1: a check
 # failed; 2: a setup error. Everything it started is torn down at the end (containers, network,
@@ -79,6 +81,7 @@ cleanup() {
   for name in "${!PID[@]}"; do kill -KILL "${PID[$name]}" 2>/dev/null; wait "${PID[$name]}" 2>/dev/null; done
   if [ -n "${KEEP_WORK:-}" ]; then compose logs --no-color >"$WORK/compose.log" 2>&1; fi
   compose --profile train --profile load down -v --remove-orphans >/dev/null 2>&1
+  [ -z "${NEUROSYM_TLS_DIR:-}" ] || compose -f "$ROOT/deploy/compose.tls.yaml" down -v >/dev/null 2>&1
   if [ -n "$STARTED_DOCKERD" ]; then kill "$STARTED_DOCKERD"; wait "$STARTED_DOCKERD" 2>/dev/null; fi
   [ -n "${KEEP_WORK:-}" ] || rm -rf "$WORK"
 }
@@ -90,7 +93,10 @@ TAG="$NEUROSYM_TAG" NEUROSYM_BIN="$BIN" "$ROOT/deploy/docker/build.sh" 2>&1 | te
 server_mb="$(docker image inspect -f '{{.Size}}' "neurosym-server:$NEUROSYM_TAG" | awk '{ printf "%.1f", $1 / 1e6 }')"
 
 client() { "$BIN/neurosym" "$1" -c "$ROOT/deploy/zenoh-client.json5" -e "$ROUTER" "${@:2}"; }
-container() { echo "${PROJECT}_$1_1"; }
+# A service's container id, taken once the stack is up (it survives kill, start and restart;
+# compose tools name containers differently, ids are the same everywhere).
+declare -A CID=()
+container() { echo "${CID[$1]}"; }
 docker_health() { docker inspect -f '{{.State.Health.Status}}' "$(container "$1")" 2>/dev/null || echo gone; }
 
 # wait_for WHAT SECONDS CMD...: polls CMD every 0.2 s until it succeeds.
@@ -142,6 +148,7 @@ load_check() {
 # ---- up ----
 log "compose up: router + 2 replicas on $NEUROSYM_SUBNET"
 compose up -d >"$WORK/up.log" 2>&1 || { cat "$WORK/up.log" >&2; die "compose up failed"; }
+for s in zenohd server-1 server-2; do CID[$s]="$(compose ps -q "$s")"; done
 wait_for "both replicas healthy and ok through the router" 60 settled ||
   { KEEP_WORK=1; die "the stack did not come up (KEEP_WORK=1 keeps $WORK)"; }
 ro="$(docker inspect -f 'read-only root fs {{.HostConfig.ReadonlyRootfs}}, user {{.Config.User}}' "$(container server-1)")"
@@ -276,6 +283,48 @@ else
 fi
 docker start "$(container server-1)" >/dev/null
 wait_for "settled after drain" 60 settled || record drain FAIL "replicas did not settle"
+
+# ---- tls: the same stack with deploy/compose.tls.yaml (mutual TLS, user/password, ACL) ----
+compose down -v >/dev/null 2>&1
+export NEUROSYM_TLS_DIR="$WORK/tls" NEUROSYM_SECRETS_DIR="$WORK/secrets"
+export NEUROSYM_ROUTER_TLS_PUBLISH="127.0.0.1:"
+tls_compose() { compose -f "$ROOT/deploy/compose.tls.yaml" "$@"; }
+"$ROOT/deploy/tls/make-certs.sh" "$NEUROSYM_TLS_DIR" "DNS:zenohd,DNS:localhost,IP:$NEUROSYM_ROUTER_IP" >/dev/null
+mkdir -p "$NEUROSYM_SECRETS_DIR"
+PASS="p-$RANDOM$RANDOM"
+printf 'neurosym-server:%s\nplanner:%s\nmonitor:%s\n' "$PASS" "$PASS" "$PASS" >"$NEUROSYM_SECRETS_DIR/credentials.txt"
+printf '%s' "$PASS" >"$NEUROSYM_SECRETS_DIR/server-password"
+printf '%s' "$PASS" >"$WORK/planner-password"
+chmod 600 "$NEUROSYM_SECRETS_DIR"/* "$WORK/planner-password" "$NEUROSYM_TLS_DIR"/*-key.pem
+# The images' user reads the router's and the replicas' keys and secrets (bind mounts keep owners).
+chown 10001:10001 "$NEUROSYM_SECRETS_DIR"/* "$NEUROSYM_TLS_DIR"/neurosym-{router,server}-key.pem
+tls_client() {
+  local t="$NEUROSYM_TLS_DIR"
+  NEUROSYM_ZENOH_PASSWORD_FILE="$WORK/planner-password" "$BIN/neurosym" "$1" \
+    -c "$ROOT/deploy/zenoh-client-secure.json5" -e "tls/$NEUROSYM_ROUTER_IP:7448" \
+    --cfg "transport/link/tls/root_ca_certificate:\"$t/ca.pem\"" \
+    --cfg "transport/link/tls/connect_certificate:\"$t/neurosym-client.pem\"" \
+    --cfg "transport/link/tls/connect_private_key:\"$t/neurosym-client-key.pem\"" "${@:2}"
+}
+tls_up() {
+  local out
+  out="$(tls_client health --format json --timeout-ms 1000 2>/dev/null || true)"
+  both_healthy && [ -n "$out" ] && jq -e 'length == 2 and all(.[]; .status == "ok")' >/dev/null 2>&1 <<<"$out"
+}
+tls_ids() { for s in zenohd server-1 server-2; do CID[$s]="$(tls_compose ps -q "$s")"; done; }
+if tls_compose up -d >"$WORK/tls-up.log" 2>&1 && tls_ids && wait_for "TLS stack up" 60 tls_up; then
+  n=0
+  for i in $(seq 1 10); do
+    tls_client predict --scene "$SCENE" --format json --timeout-ms 2000 >"$WORK/tls-$i.json" 2>&1 &&
+      jq -e '.agents | length == 4' "$WORK/tls-$i.json" >/dev/null && n=$((n + 1))
+  done
+  plain=0; client health --timeout-ms 1000 >/dev/null 2>&1 || plain=$?
+  if [ "$n" = 10 ] && [ "$plain" != 0 ]; then v=PASS; else v=FAIL; fi
+  record tls "$v" "2 replicas ok over mutual TLS + password file; $n / 10 forecasts; plain TCP client refused (exit $plain)"
+else
+  record tls FAIL "the TLS stack did not come up: $(tail -2 "$WORK/tls-up.log" | tr '\n' ' ')"
+fi
+tls_compose down -v >/dev/null 2>&1
 
 {
   echo "Container tests ($(date -u +%Y-%m-%dT%H:%MZ)): deploy/compose.yaml (zenohd + 2 replicas, cpus 1,"
