@@ -19,7 +19,7 @@
 # failed; 2: a setup error. Everything it started is torn down at the end (containers, network,
 # volume, and dockerd if this script started it).
 #
-# Needs: docker (installed with apt-get when missing: docker.io, docker-compose), jq, python3 with
+# Needs: root, nsenter, docker (installed with apt-get when missing: docker.io, docker-compose), jq, python3 with
 # eclipse-zenoh, the release binaries ($NEUROSYM_BIN, default $CARGO_TARGET_DIR/release) and
 # zenohd 1.10.2 ($ZENOHD).
 set -euo pipefail
@@ -60,7 +60,8 @@ fi
 if ! docker info >/dev/null 2>&1; then
   command -v dockerd >/dev/null || skip "no docker daemon running and no dockerd to start"
   log "starting dockerd"
-  dockerd >/tmp/nsym-ct-dockerd.log 2>&1 &
+  # Its default bridge on a 10.x subnet too (unused by the stack, which has its own network).
+  dockerd --bip 10.89.0.1/24 >/tmp/nsym-ct-dockerd.log 2>&1 &
   STARTED_DOCKERD=$!
   for _ in $(seq 1 60); do docker info >/dev/null 2>&1 && break; sleep 0.5; done
   if ! docker info >/dev/null 2>&1; then
@@ -257,12 +258,16 @@ client load --rate 400 --duration 8 --warmup 0 --retries 1 --timeout-ms 8000 --m
   --agents 32 --samples 40 --format json >"$WORK/drain.json" 2>"$WORK/drain.load.log" &
 PID[load]=$!
 sleep 3
+# The probe runs in the container's network namespace (nsenter: the same binary, its loopback),
+# every 50 ms: `docker exec` takes about a second here, too coarse for a drain of a few seconds.
+pid="$(docker inspect -f '{{.State.Pid}}' "$(container server-1)")"
 t0=$(date +%s.%N)
 docker stop -t 10 "$(container server-1)" >/dev/null &
 stopper=$!
 draining=0 polls=0 states=""
 while kill -0 "$stopper" 2>/dev/null; do
-  out="$(docker exec "$(container server-1)" neurosym-server probe 2>/dev/null)" && rc=0 || rc=$?
+  out="$(nsenter -t "$pid" -n "$BIN/neurosym-server" probe --timeout-ms 500 2>/dev/null)" && rc=0 || rc=$?
+  sleep 0.05
   polls=$((polls + 1))
   if [ "$rc" = 1 ] && [ "$(jq -r .status <<<"$out" 2>/dev/null)" = draining ]; then draining=$((draining + 1)); fi
   s="$(docker_health server-1)"; case " $states " in *" $s "*) ;; *) states="$states $s";; esac
