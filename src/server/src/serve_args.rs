@@ -140,6 +140,7 @@ impl ServeArgs {
         set(&mut cfg.poll_interval_ms, &self.poll_interval_ms);
         set(&mut cfg.default_model, &self.default_model);
         set(&mut cfg.workers, &self.workers);
+        set(&mut cfg.inference, &self.inference);
         set(&mut cfg.pin_workers, &self.pin_workers);
         set(&mut cfg.queue_capacity, &self.queue_capacity);
         set(&mut cfg.max_batch, &self.max_batch);
@@ -149,7 +150,6 @@ impl ServeArgs {
         set(&mut cfg.limits.max_agents, &self.max_agents);
         set(&mut cfg.limits.max_history_points, &self.max_history_points);
         set(&mut cfg.limits.max_static_objects, &self.max_static_objects);
-        set(&mut cfg.inference, &self.inference);
         set(&mut cfg.limits.max_samples, &self.max_samples);
         set(&mut cfg.limits.max_horizon_steps, &self.max_horizon_steps);
         set(&mut cfg.resample.max_staleness, &self.max_staleness);
