@@ -4,8 +4,6 @@
 
 mod common;
 
-use std::collections::HashMap;
-
 use candle_core::{DType, Device, Tensor};
 use candle_nn::{VarBuilder, VarMap};
 use common::{TestResult, reseed};
@@ -43,13 +41,7 @@ fn predictors(cfg: &SganConfig) -> TestResult<(SganPredictor, FastSganPredictor)
     )?;
     reseed(&vars, 5)?;
     zero_residual_head(&vars, cfg)?;
-    let tensors: HashMap<String, Tensor> = vars
-        .data()
-        .lock()
-        .map_err(|e| e.to_string())?
-        .iter()
-        .map(|(k, v)| (k.clone(), v.as_tensor().clone()))
-        .collect();
+    let tensors = common::varmap_tensors(&vars)?;
     let spec = ModelSpec {
         name: "residual".into(),
         version: "test".into(),
@@ -146,13 +138,7 @@ fn a_trained_residual_head_moves_away_from_cv_in_both_paths_alike() -> TestResul
         VarBuilder::from_varmap(&vars, DType::F32, &Device::Cpu),
     )?;
     reseed(&vars, 6)?;
-    let tensors: HashMap<String, Tensor> = vars
-        .data()
-        .lock()
-        .map_err(|e| e.to_string())?
-        .iter()
-        .map(|(k, v)| (k.clone(), v.as_tensor().clone()))
-        .collect();
+    let tensors = common::varmap_tensors(&vars)?;
     let (candle0, _) = predictors(&cfg)?;
     let candle = SganPredictor::from_tensors(candle0.spec().clone(), &cfg, None, tensors.clone())?;
     let fast = FastSganPredictor::from_candle(&candle, &tensors)?;

@@ -310,13 +310,7 @@ fn random_model_file(
     let vb = VarBuilder::from_varmap(&varmap, DType::F32, &Device::Cpu);
     Generator::new(cfg, vb)?;
     reseed_at_training_scale(&varmap, seed)?;
-    let tensors: HashMap<String, Tensor> = varmap
-        .data()
-        .lock()
-        .map_err(|e| e.to_string())?
-        .iter()
-        .map(|(k, v)| (k.clone(), v.as_tensor().clone()))
-        .collect();
+    let tensors = common::varmap_tensors(&varmap)?;
     let manifest = Manifest {
         format_version: FORMAT_VERSION,
         name: arch.name().into(),

@@ -146,13 +146,7 @@ fn check(cfg: SganConfig, scene: EthUcyScene, seed: u64) -> TestResult {
     let mut rng = Rng::new(seed + 100);
     let f = flatten(&windows(scene, 12)?, &cfg, &mut rng)?;
     let (loss, winners, want) = candle_reference(&g, &vars, &f, &cfg)?;
-    let tensors: HashMap<String, Tensor> = vars
-        .data()
-        .lock()
-        .map_err(|e| e.to_string())?
-        .iter()
-        .map(|(k, v)| (k.clone(), v.as_tensor().clone()))
-        .collect();
+    let tensors = common::varmap_tensors(&vars)?;
     let batch = TrainBatch {
         sizes: &f.sizes,
         obs_abs: &f.obs_abs,

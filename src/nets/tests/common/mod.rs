@@ -148,3 +148,14 @@ pub fn neurosym_weights(rng: &mut Rng, sizes: &[usize], t_len: usize) -> TestRes
     let rows = w.len() / t_len;
     Ok(Tensor::from_vec(w, (rows, t_len), &Device::Cpu)?)
 }
+
+/// The variables of `varmap` as tensors under their names (the current values, shared storage).
+pub fn varmap_tensors(varmap: &VarMap) -> TestResult<std::collections::HashMap<String, Tensor>> {
+    Ok(varmap
+        .data()
+        .lock()
+        .map_err(|e| e.to_string())?
+        .iter()
+        .map(|(k, v)| (k.clone(), v.as_tensor().clone()))
+        .collect())
+}
