@@ -157,11 +157,8 @@ mod tests {
 
     #[test]
     fn other_calculi_shapes() -> anyhow::Result<()> {
-        let b: Value = serde_json::from_str(&output(
-            Calculus::B,
-            CndRule::Dominance,
-            FormatArg::Json,
-        )?)?;
+        let b: Value =
+            serde_json::from_str(&output(Calculus::B, CndRule::Dominance, FormatArg::Json)?)?;
         assert_eq!(b.as_object().map(|o| o.len()), Some(9));
         assert_eq!(b["00"]["count"], 8);
         assert_eq!(b["--"]["count"], 3);
