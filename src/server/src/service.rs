@@ -183,7 +183,10 @@ async fn serve(
         }
     }
     if let Some(probe) = probe {
+        // Wait for the cancelled task to drop its listener, so that once `serve` returns no
+        // probe can be accepted (an aborted task is only dropped at its next poll).
         probe.abort();
+        let _ = probe.await;
     }
     Ok(())
 }
