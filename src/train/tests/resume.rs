@@ -124,3 +124,37 @@ fn model_file_has_a_manifest_and_evaluates() -> TestResult {
     assert!(ade.is_finite() && ade > 0.0);
     Ok(())
 }
+
+/// The CV-residual recipe's state survives a stop: the augmentation draws and the best validated
+/// generator (`--keep best-val`, kept in the checkpoint as `best.*`) resume exactly, so the model
+/// file (the best state, not the last) equals an uninterrupted run's.
+#[test]
+fn recipe_run_with_best_val_resumes_exactly() -> TestResult {
+    let recipe = |out: &Path| {
+        let mut c = train_cmd(out);
+        c.args([
+            "--decoding",
+            "cv-residual",
+            "--augment",
+            "--keep",
+            "best-val",
+            "--g-lr",
+            "1e-3",
+        ]);
+        c.args(["--eval-samples", "3"]);
+        c
+    };
+    let dir = tempfile::tempdir()?;
+    let a = dir.path().join("a.safetensors");
+    run_ok(recipe(&a))?;
+    let b = dir.path().join("b.safetensors");
+    let out = recipe(&b).args(["--stop-after", "6"]).output()?;
+    assert!(!out.status.success(), "--stop-after must end the run early");
+    let mut c = recipe(&b);
+    c.arg("--resume");
+    run_ok(c)?;
+    assert_eq!(tensors(&a)?, tensors(&b)?, "resumed recipe model differs");
+    let log = std::fs::read_to_string(dir.path().join("a.safetensors.run/train.log"))?;
+    assert!(log.contains("\"ade_k\""), "best-val validations are logged");
+    Ok(())
+}
