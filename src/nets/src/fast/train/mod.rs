@@ -64,7 +64,8 @@ pub struct StepOutput {
 /// The training step with its reusable buffers and the last step's gradients.
 #[derive(Debug, Default)]
 pub struct FastGeneratorStep {
-    grads: Option<Params>,
+    /// The last step's gradients and the configuration they were computed for.
+    grads: Option<(Params, SganConfig)>,
     fwd: FastScratch,
     record: PoolRecord,
     enc: LstmTape,
@@ -140,18 +141,19 @@ impl FastGeneratorStep {
         let all = model.forward_encoded(&input, dims, &mut self.fwd, &mut self.record);
         let (winners, l2) = pick_winners(all, batch, cfg.pred_len, l2_weight, &mut self.b.loss_sk);
         self.b.samples = samples;
+        // The last step's gradient buffers, zeroed, when they fit this configuration.
         let mut g = match self.grads.take() {
-            Some(mut g) => {
+            Some((mut g, was)) if was == *cfg => {
                 g.visit_mut(|v| v.fill(0.0));
                 g
             }
-            None => p.zeros(),
+            _ => p.zeros(),
         };
         self.decode_winners(&p, cfg, batch, &winners, n);
         self.backward(&p, cfg, batch, n, l2_weight, &mut g);
         let mut pairs: Vec<(u32, u32)> = self.record.active.iter().map(|a| (a.0, a.1)).collect();
         pairs.dedup();
-        self.grads = Some(g);
+        self.grads = Some((g, cfg.clone()));
         Ok(StepOutput {
             l2,
             winners,
@@ -162,7 +164,7 @@ impl FastGeneratorStep {
     /// The last step's gradients as tensors under the parameters' names.
     pub fn gradients(&self) -> Result<HashMap<String, Tensor>> {
         let mut out = HashMap::new();
-        let Some(g) = &self.grads else {
+        let Some((g, _)) = &self.grads else {
             return Ok(out);
         };
         let mut err = None;
