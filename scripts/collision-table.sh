@@ -9,7 +9,7 @@ bin="${1:-target/release/neurosym-train}"
 export RAYON_NUM_THREADS=1
 for pred in 12 8; do
   for scene in eth hotel univ zara1 zara2; do
-    for m in ../shared/reference/sgan-released/sgan-20v-20/${scene}_${pred}.safetensors \
+    for m in data/sgan-released/sgan-20v-20/${scene}_${pred}.safetensors \
       models/results/${scene}_${pred}_neurosym-sgan_s0.safetensors; do
       "$bin" eval --model "$m" --dataset "$scene" --pred-len "$pred" --samples 20 --protocol scene --seed 0 \
         --format json | python3 -c "import json,sys; r=json.load(sys.stdin); s=r['scenes']['$scene']; \
