@@ -17,74 +17,26 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use neurosym_core::dataset::{EthUcyScene, Split, data_root};
 use neurosym_core::rng::Rng;
 use neurosym_core::window::{SceneWindow, WindowConfig, WindowSet};
-use neurosym_nets::fast::{FastGeneratorStep, TrainBatch, simd, train_step_flops};
+use neurosym_nets::fast::{FastGeneratorStep, TrainBuffers, simd, train_step_flops};
 use neurosym_nets::sgan::{Generator, Pooling, SceneIndex, SganConfig, variety_loss};
 
 const K: usize = 20;
 const SCENES: usize = 64;
 
-/// A batch, flattened as the step reads it.
-struct Flat {
-    sizes: Vec<usize>,
-    obs_abs: Vec<f32>,
-    obs_rel: Vec<f32>,
-    pred_rel: Vec<f32>,
-    weights: Vec<f32>,
-    noise: Vec<f32>,
-}
-
-impl Flat {
-    fn new(windows: &[&SceneWindow], cfg: &SganConfig, rng: &mut Rng) -> Self {
-        let (to, tp) = (cfg.obs_len, cfg.pred_len);
-        let sizes: Vec<usize> = windows.iter().map(|w| w.num_agents()).collect();
-        let n: usize = sizes.iter().sum();
-        let mut f = Flat {
-            obs_abs: vec![0.0; to * n * 2],
-            obs_rel: vec![0.0; to * n * 2],
-            pred_rel: vec![0.0; tp * n * 2],
-            weights: match cfg.pooling {
-                Pooling::NeuroSym => vec![0.5; sizes.iter().map(|p| p * p).sum::<usize>() * to],
-                _ => Vec::new(),
-            },
-            noise: vec![0.0; sizes.len() * K * cfg.noise_dim],
-            sizes,
-        };
-        rng.fill_normal_f32(&mut f.noise);
-        let mut off = 0;
-        for w in windows {
-            for a in 0..w.num_agents() {
-                for t in 0..to + tp {
-                    let (p, r) = (w.pos(t, a), w.rel(t, a));
-                    if t < to {
-                        let at = (t * n + off + a) * 2;
-                        f.obs_abs[at..at + 2].copy_from_slice(&[p[0] as f32, p[1] as f32]);
-                        f.obs_rel[at..at + 2].copy_from_slice(&[r[0] as f32, r[1] as f32]);
-                    } else {
-                        let at = ((t - to) * n + off + a) * 2;
-                        f.pred_rel[at..at + 2].copy_from_slice(&[r[0] as f32, r[1] as f32]);
-                    }
-                }
-            }
-            off += w.num_agents();
-        }
-        f
+/// A batch of `windows`, flattened as the step reads it, with constant pair weights (the step's
+/// time does not depend on their values) and standard-normal noise.
+fn flat(windows: &[&SceneWindow], cfg: &SganConfig, rng: &mut Rng) -> TrainBuffers {
+    let mut f = TrainBuffers::from_windows(windows, cfg.obs_len, cfg.pred_len);
+    if cfg.pooling == Pooling::NeuroSym {
+        f.pair_weights = vec![0.5; f.sizes.iter().map(|p| p * p).sum::<usize>() * cfg.obs_len];
     }
-
-    fn batch(&self) -> TrainBatch<'_> {
-        TrainBatch {
-            sizes: &self.sizes,
-            obs_abs: &self.obs_abs,
-            obs_rel: &self.obs_rel,
-            pair_weights: &self.weights,
-            pred_rel: &self.pred_rel,
-            noise: &self.noise,
-            samples: K,
-        }
-    }
+    f.noise = vec![0.0; f.sizes.len() * K * cfg.noise_dim];
+    rng.fill_normal_f32(&mut f.noise);
+    f
 }
 
 /// The candle forward of all K samples and the autograd of the variety loss.
-fn candle_step(g: &Generator, f: &Flat, cfg: &SganConfig) -> f32 {
+fn candle_step(g: &Generator, f: &TrainBuffers, cfg: &SganConfig) -> f32 {
     let dev = Device::Cpu;
     let n: usize = f.sizes.iter().sum();
     let run = || -> candle_core::Result<f32> {
@@ -92,11 +44,11 @@ fn candle_step(g: &Generator, f: &Flat, cfg: &SganConfig) -> f32 {
         let abs = Tensor::from_slice(&f.obs_abs, (cfg.obs_len, n, 2), &dev)?;
         let rel = Tensor::from_slice(&f.obs_rel, (cfg.obs_len, n, 2), &dev)?;
         let gt = Tensor::from_slice(&f.pred_rel, (cfg.pred_len, n, 2), &dev)?;
-        let w = (!f.weights.is_empty())
+        let w = (!f.pair_weights.is_empty())
             .then(|| {
                 Tensor::from_slice(
-                    &f.weights,
-                    (f.weights.len() / cfg.obs_len, cfg.obs_len),
+                    &f.pair_weights,
+                    (f.pair_weights.len() / cfg.obs_len, cfg.obs_len),
                     &dev,
                 )
             })
@@ -164,14 +116,14 @@ fn bench(c: &mut Criterion) {
             .iter()
             .map(|(k, v)| (k.clone(), v.as_tensor().clone()))
             .collect();
-        let f = Flat::new(&picked, &cfg, &mut rng);
+        let f = flat(&picked, &cfg, &mut rng);
         let mut step = FastGeneratorStep::new();
-        let out = step.step(&cfg, &tensors, &f.batch(), 1.0).expect("step");
+        let out = step.step(&cfg, &tensors, &f.batch(K), 1.0).expect("step");
         let work = train_step_flops(&cfg, &f.sizes, K, out.pool_pairs);
         let t = Instant::now();
         let reps = 5;
         for _ in 0..reps {
-            black_box(step.step(&cfg, &tensors, &f.batch(), 1.0).expect("step"));
+            black_box(step.step(&cfg, &tensors, &f.batch(K), 1.0).expect("step"));
         }
         let secs = t.elapsed().as_secs_f64() / reps as f64;
         eprintln!(
@@ -187,7 +139,7 @@ fn bench(c: &mut Criterion) {
         );
         group.throughput(Throughput::Elements(work.flops));
         group.bench_function(format!("{name}/fast"), |b| {
-            b.iter(|| black_box(step.step(&cfg, &tensors, &f.batch(), 1.0).expect("step")))
+            b.iter(|| black_box(step.step(&cfg, &tensors, &f.batch(K), 1.0).expect("step")))
         });
         group.bench_function(format!("{name}/candle"), |b| {
             b.iter(|| black_box(candle_step(&g, &f, &cfg)))

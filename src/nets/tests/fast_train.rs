@@ -12,24 +12,13 @@ use candle_nn::{VarBuilder, VarMap};
 use common::{Rng, TestResult, neurosym_weights, reseed};
 use neurosym_core::dataset::{EthUcyScene, Split, data_root};
 use neurosym_core::window::{SceneWindow, WindowConfig, WindowSet};
-use neurosym_nets::fast::{FastGeneratorStep, TrainBatch};
+use neurosym_nets::fast::{FastGeneratorStep, TrainBuffers};
 use neurosym_nets::sgan::config::Decoding;
 use neurosym_nets::sgan::{
     Generator, Pooling, SceneIndex, SganConfig, l2_loss_samples, variety_loss,
 };
 
 const K: usize = 20;
-
-/// A batch of real windows, flattened as the fast step reads it.
-struct Flat {
-    sizes: Vec<usize>,
-    obs_abs: Vec<f32>,
-    obs_rel: Vec<f32>,
-    pred_rel: Vec<f32>,
-    weights: Vec<f32>,
-    /// `(S, K, d)`
-    noise: Vec<f32>,
-}
 
 fn windows(scene: EthUcyScene, take: usize) -> TestResult<Vec<SceneWindow>> {
     let all =
@@ -38,54 +27,23 @@ fn windows(scene: EthUcyScene, take: usize) -> TestResult<Vec<SceneWindow>> {
     Ok(all.into_iter().step_by(step).take(take).collect())
 }
 
-fn flatten(w: &[SceneWindow], cfg: &SganConfig, rng: &mut Rng) -> TestResult<Flat> {
-    let (t_obs, t_pred) = (cfg.obs_len, cfg.pred_len);
-    let sizes: Vec<usize> = w.iter().map(SceneWindow::num_agents).collect();
-    let n: usize = sizes.iter().sum();
-    let (mut obs_abs, mut obs_rel) = (vec![0f32; t_obs * n * 2], vec![0f32; t_obs * n * 2]);
-    let mut pred_rel = vec![0f32; t_pred * n * 2];
-    let mut off = 0;
-    for win in w {
-        for a in 0..win.num_agents() {
-            for t in 0..t_obs + t_pred {
-                let (p, r) = (win.pos(t, a), win.rel(t, a));
-                if t < t_obs {
-                    let at = (t * n + off + a) * 2;
-                    obs_abs[at] = p[0] as f32;
-                    obs_abs[at + 1] = p[1] as f32;
-                    obs_rel[at] = r[0] as f32;
-                    obs_rel[at + 1] = r[1] as f32;
-                } else {
-                    let at = ((t - t_obs) * n + off + a) * 2;
-                    pred_rel[at] = r[0] as f32;
-                    pred_rel[at + 1] = r[1] as f32;
-                }
-            }
-        }
-        off += win.num_agents();
-    }
-    let weights = match cfg.pooling {
-        Pooling::NeuroSym => neurosym_weights(rng, &sizes, t_obs)?
+fn flatten(w: &[SceneWindow], cfg: &SganConfig, rng: &mut Rng) -> TestResult<TrainBuffers> {
+    let windows: Vec<&SceneWindow> = w.iter().collect();
+    let mut f = TrainBuffers::from_windows(&windows, cfg.obs_len, cfg.pred_len);
+    if cfg.pooling == Pooling::NeuroSym {
+        f.pair_weights = neurosym_weights(rng, &f.sizes, cfg.obs_len)?
             .flatten_all()?
-            .to_vec1()?,
-        _ => Vec::new(),
-    };
-    let noise = rng.normal_vec(sizes.len() * K * cfg.noise_dim, 1.0);
-    Ok(Flat {
-        sizes,
-        obs_abs,
-        obs_rel,
-        pred_rel,
-        weights,
-        noise,
-    })
+            .to_vec1()?;
+    }
+    f.noise = rng.normal_vec(f.sizes.len() * K * cfg.noise_dim, 1.0);
+    Ok(f)
 }
 
 /// Candle's loss, winners and gradients, back-propagating through all K samples.
 fn candle_reference(
     g: &Generator,
     vars: &VarMap,
-    f: &Flat,
+    f: &TrainBuffers,
     cfg: &SganConfig,
 ) -> TestResult<(f64, Vec<usize>, HashMap<String, Tensor>)> {
     let dev = Device::Cpu;
@@ -95,11 +53,11 @@ fn candle_reference(
     let obs_abs = Tensor::from_slice(&f.obs_abs, (cfg.obs_len, n, 2), &dev)?;
     let obs_rel = Tensor::from_slice(&f.obs_rel, (cfg.obs_len, n, 2), &dev)?;
     let pred_rel = Tensor::from_slice(&f.pred_rel, (cfg.pred_len, n, 2), &dev)?;
-    let weights = (!f.weights.is_empty())
+    let weights = (!f.pair_weights.is_empty())
         .then(|| {
             Tensor::from_slice(
-                &f.weights,
-                (f.weights.len() / cfg.obs_len, cfg.obs_len),
+                &f.pair_weights,
+                (f.pair_weights.len() / cfg.obs_len, cfg.obs_len),
                 &dev,
             )
         })
@@ -147,15 +105,7 @@ fn check(cfg: SganConfig, scene: EthUcyScene, seed: u64) -> TestResult {
     let f = flatten(&windows(scene, 12)?, &cfg, &mut rng)?;
     let (loss, winners, want) = candle_reference(&g, &vars, &f, &cfg)?;
     let tensors = common::varmap_tensors(&vars)?;
-    let batch = TrainBatch {
-        sizes: &f.sizes,
-        obs_abs: &f.obs_abs,
-        obs_rel: &f.obs_rel,
-        pair_weights: &f.weights,
-        pred_rel: &f.pred_rel,
-        noise: &f.noise,
-        samples: K,
-    };
+    let batch = f.batch(K);
     let mut step = FastGeneratorStep::new();
     let out = step.step(&cfg, &tensors, &batch, 1.0)?;
     let what = format!("{:?}/{:?} on {scene}", cfg.pooling, cfg.decoding);

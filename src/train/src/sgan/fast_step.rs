@@ -10,7 +10,7 @@ use anyhow::{Result, ensure};
 use candle_core::Tensor;
 use candle_core::backprop::GradStore;
 use neurosym_core::rng::Rng;
-use neurosym_nets::fast::{FastGeneratorStep, TrainBatch};
+use neurosym_nets::fast::{FastGeneratorStep, TrainBuffers};
 use neurosym_nets::sgan::SganConfig;
 
 use super::models::Models;
@@ -23,18 +23,8 @@ pub struct FastStep {
     cfg: SganConfig,
     recipe: GeneratorRecipe,
     step: FastGeneratorStep,
-    flat: Flat,
-}
-
-/// A batch's tensors as flat f32 buffers (reused).
-#[derive(Debug, Default)]
-struct Flat {
-    obs_abs: Vec<f32>,
-    obs_rel: Vec<f32>,
-    pred_rel: Vec<f32>,
-    weights: Vec<f32>,
-    noise: Vec<f32>,
-    sizes: Vec<usize>,
+    /// The batch as flat f32 buffers (reused).
+    flat: TrainBuffers,
 }
 
 fn flat_into(t: &Tensor, out: &mut Vec<f32>) -> Result<()> {
@@ -50,7 +40,7 @@ impl FastStep {
             cfg: cfg.clone(),
             recipe,
             step: FastGeneratorStep::new(),
-            flat: Flat::default(),
+            flat: TrainBuffers::default(),
         }
     }
 
@@ -60,8 +50,8 @@ impl FastStep {
         flat_into(&b.obs_rel, &mut f.obs_rel)?;
         flat_into(&b.pred_gt_rel, &mut f.pred_rel)?;
         match &b.weights {
-            Some(w) => flat_into(w, &mut f.weights)?,
-            None => f.weights.clear(),
+            Some(w) => flat_into(w, &mut f.pair_weights)?,
+            None => f.pair_weights.clear(),
         }
         f.sizes.clear();
         f.sizes.extend(b.scenes.ranges().iter().map(|(s, e)| e - s));
@@ -89,16 +79,7 @@ impl GeneratorStep for FastStep {
                 noise[(sc * k + kk) * d..][..d].copy_from_slice(&z[(kk * s + sc) * d..][..d]);
             }
         }
-        let f = &self.flat;
-        let batch = TrainBatch {
-            sizes: &f.sizes,
-            obs_abs: &f.obs_abs,
-            obs_rel: &f.obs_rel,
-            pair_weights: &f.weights,
-            pred_rel: &f.pred_rel,
-            noise: &f.noise,
-            samples: k,
-        };
+        let batch = self.flat.batch(k);
         let tensors = m.generator_tensors()?;
         let out = self
             .step

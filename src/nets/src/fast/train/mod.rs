@@ -21,6 +21,7 @@ mod tape;
 use std::collections::HashMap;
 
 use candle_core::{Device, Tensor};
+use neurosym_core::window::SceneWindow;
 
 use self::params::Params;
 use self::pool::{PoolInput, PoolScratch};
@@ -48,6 +49,71 @@ pub struct TrainBatch<'a> {
     pub noise: &'a [f32],
     /// Samples K of the variety loss.
     pub samples: usize,
+}
+
+/// Owned buffers behind a [`TrainBatch`] (what callers fill and reuse).
+#[derive(Debug, Clone, Default)]
+pub struct TrainBuffers {
+    /// Agents of each scene.
+    pub sizes: Vec<usize>,
+    /// Observed positions `(obs_len, n, 2)`.
+    pub obs_abs: Vec<f32>,
+    /// Observed displacements `(obs_len, n, 2)`.
+    pub obs_rel: Vec<f32>,
+    /// NeuroSyM pair weights `(Σ P², obs_len)`, or empty.
+    pub pair_weights: Vec<f32>,
+    /// True future displacements `(pred_len, n, 2)`.
+    pub pred_rel: Vec<f32>,
+    /// Noise `(S, K, noise_dim)`.
+    pub noise: Vec<f32>,
+}
+
+impl TrainBuffers {
+    /// Positions and displacements of `windows` (each `obs_len + pred_len` frames), f64 cast to
+    /// f32; weights and noise are left empty for the caller.
+    pub fn from_windows(windows: &[&SceneWindow], obs_len: usize, pred_len: usize) -> Self {
+        let sizes: Vec<usize> = windows.iter().map(|w| w.num_agents()).collect();
+        let n: usize = sizes.iter().sum();
+        let mut b = Self {
+            obs_abs: vec![0.0; obs_len * n * 2],
+            obs_rel: vec![0.0; obs_len * n * 2],
+            pred_rel: vec![0.0; pred_len * n * 2],
+            sizes,
+            ..Self::default()
+        };
+        let mut off = 0;
+        for w in windows {
+            for a in 0..w.num_agents() {
+                for t in 0..obs_len + pred_len {
+                    let (p, r) = (w.pos(t, a), w.rel(t, a));
+                    let r = [r[0] as f32, r[1] as f32];
+                    if t < obs_len {
+                        let at = (t * n + off + a) * 2;
+                        b.obs_abs[at..at + 2].copy_from_slice(&[p[0] as f32, p[1] as f32]);
+                        b.obs_rel[at..at + 2].copy_from_slice(&r);
+                    } else {
+                        let at = ((t - obs_len) * n + off + a) * 2;
+                        b.pred_rel[at..at + 2].copy_from_slice(&r);
+                    }
+                }
+            }
+            off += w.num_agents();
+        }
+        b
+    }
+
+    /// The batch these buffers hold, with `samples` samples per scene.
+    pub fn batch(&self, samples: usize) -> TrainBatch<'_> {
+        TrainBatch {
+            sizes: &self.sizes,
+            obs_abs: &self.obs_abs,
+            obs_rel: &self.obs_rel,
+            pair_weights: &self.pair_weights,
+            pred_rel: &self.pred_rel,
+            noise: &self.noise,
+            samples,
+        }
+    }
 }
 
 /// What one step measured.
