@@ -1,64 +1,85 @@
 #!/usr/bin/env bash
 # Issue 14: the CV-residual recipe's leave-one-out models beside the baselines, all through
-# `neurosym-train eval` (best of 20 where sampled, scene protocol unless PROTOCOL=agent, seed 0).
-# Prints a Markdown table of ADE/FDE per scene and the plain AVG over the scenes that have a model.
-# Usage: scripts/recipe-table.sh SPLIT PRED [MODEL_PATTERN]
-#   SPLIT: val or test; PRED: 8 or 12; MODEL_PATTERN: the recipe's files with {scene} and {pred}
-#   (default runs/recipe/{scene}_{pred}_recipe_s0.safetensors).
+# `neurosym-train eval` (best of 20 where sampled, scene protocol unless PROTOCOL=agent, evaluation
+# seed 0). Writes every evaluation as a JSON line (JSONL, default
+# runs/recipe/table-<split>-<pred>-<protocol>.jsonl) and prints Markdown from it: ADE/FDE per scene
+# with the plain AVG over the scenes that have a model, the mean over the recipe's training seeds,
+# then the same for DE-STD/FDE-STD.
+# Usage: scripts/recipe-table.sh SPLIT PRED
+#   SPLIT: val or test; PRED: 8 or 12.
+#   SEEDS (default "0 1 2"): the recipe's training seeds (runs/recipe/{scene}_{pred}_recipe_s{seed}).
+#   ARCHS (default "sgan neurosym-sgan-const"): the recipe with other architectures, seed 0
+#     (runs/recipe/{scene}_{pred}_recipe_{arch}_s0); missing files give "—".
+#   SCENES, BIN (the neurosym-train binary), PROTOCOL (scene or agent), JSONL.
 set -euo pipefail
 split="$1"
 pred="$2"
-default_pattern='runs/recipe/{scene}_{pred}_recipe_s0.safetensors'
-pattern="${3:-$default_pattern}"
 protocol="${PROTOCOL:-scene}"
 bin="${BIN:-target/release/neurosym-train}"
+jsonl="${JSONL:-runs/recipe/table-$split-$pred-$protocol.jsonl}"
 export RAYON_NUM_THREADS=1
 read -r -a scenes <<< "${SCENES:-eth hotel univ zara1 zara2}"
+read -r -a seeds <<< "${SEEDS:-0 1 2}"
+read -r -a archs <<< "${ARCHS:-sgan neurosym-sgan-const}"
 
-# ade/fde of one eval run on one scene, "a.aaa/f.fff"
-score() {
-  local scene="$1"
-  shift
-  "$bin" eval --dataset "$scene" --split "$split" --pred-len "$pred" --protocol "$protocol" \
-    --format json "$@" 2>/dev/null |
-    jq -r --arg s "$scene" '.scenes[$s] | "\(.ade) \(.fde)"' | { read -r a f; printf '%.3f/%.3f' "$a" "$f"; }
-}
-
-row() {
-  local name="$1"
-  shift
-  local line="| $name |" sa=0 sf=0 n=0 v
-  for scene in "${scenes[@]}"; do
-    local args=()
-    for a in "$@"; do args+=("${a//\{scene\}/$scene}"); done
-    args=("${args[@]//\{pred\}/$pred}")
-    local file=""
-    for a in "${args[@]}"; do [[ "$a" == *.safetensors ]] && file="$a"; done
-    if [[ -n "$file" && ! -f "$file" ]]; then
-      line+=" — |"
-      continue
-    fi
-    v=$(score "$scene" "${args[@]}")
-    line+=" $v |"
-    sa=$(echo "$sa + ${v%/*}" | bc -l)
-    sf=$(echo "$sf + ${v#*/}" | bc -l)
-    n=$((n + 1))
-  done
-  if [[ $n -gt 0 ]]; then
-    line+=" $(printf '%.3f/%.3f' "$(echo "$sa / $n" | bc -l)" "$(echo "$sf / $n" | bc -l)") ($n) |"
-  fi
-  echo "$line"
-}
-
-header="| model ($split, pred $pred, $protocol) |"
-rule="|---|"
-for scene in "${scenes[@]}"; do
-  header+=" ${scene^^} |"
-  rule+="---|"
+# The rows: "name|model (with {scene} and {pred})|samples".
+rows=(
+  "CV, K = 1|cv|1"
+  "CV-S tuned, K = 20|cv|20"
+  "released SGAN-20V-20|data/sgan-released/sgan-20v-20/{scene}_{pred}.safetensors|20"
+)
+for seed in "${seeds[@]}"; do
+  rows+=("NeuroSyM-SGAN recipe, seed $seed|runs/recipe/{scene}_{pred}_recipe_s$seed.safetensors|20")
 done
-echo "$header AVG (scenes) |"
-echo "$rule---|"
-row "CV, K = 1" --model cv --samples 1
-row "CV-S tuned, K = 20" --model cv --samples 20
-row "released SGAN-20V-20" --model "data/sgan-released/sgan-20v-20/{scene}_{pred}.safetensors" --samples 20
-row "CV-residual recipe, seed 0" --model "$pattern" --samples 20
+for arch in "${archs[@]}"; do
+  rows+=("$arch recipe, seed 0|runs/recipe/{scene}_{pred}_recipe_${arch}_s0.safetensors|20")
+done
+
+# One JSON line per row and scene whose model exists.
+: > "$jsonl"
+for r in "${rows[@]}"; do
+  IFS='|' read -r name pattern samples <<< "$r"
+  for scene in "${scenes[@]}"; do
+    model="${pattern//\{scene\}/$scene}"
+    model="${model//\{pred\}/$pred}"
+    [[ "$model" == cv || -f "$model" ]] || continue
+    "$bin" eval --dataset "$scene" --split "$split" --pred-len "$pred" --protocol "$protocol" \
+      --samples "$samples" --model "$model" --format json 2>/dev/null |
+      jq -c --arg row "$name" --arg model "$model" --arg scene "$scene" --arg split "$split" \
+        --arg protocol "$protocol" --argjson pred "$pred" --argjson samples "$samples" \
+        '.scenes[$scene] + {row: $row, model: $model, scene: $scene, split: $split, pred: $pred,
+          protocol: $protocol, samples: $samples}' >> "$jsonl"
+  done
+done
+
+# Markdown from the JSON lines: one table of KEY1/KEY2 (ade/fde or de_std/fde_std).
+table() {
+  jq -rs --arg k1 "$1" --arg k2 "$2" --arg title "$3" --arg scenes "${scenes[*]}" '
+    def f: . * 1000 | round / 1000 | tostring | if test("\\.") then . else . + ".0" end
+      | (split(".") | .[0] + "." + (.[1] + "000")[0:3]);
+    def cell($rs; $s): [$rs[] | select(.scene == $s)] as $m
+      | if ($m | length) == 0 then null
+        else {a: ($m | map(.[$k1]) | add / length), b: ($m | map(.[$k2]) | add / length)} end;
+    def line($name; $rs): [($scenes | split(" "))[] as $s | cell($rs; $s)] as $cells
+      | [$cells[] | select(. != null)] as $have
+      | "| \($name) | "
+        + ([$cells[] | if . == null then "—" else "\(.a | f)/\(.b | f)" end] | join(" | "))
+        + " | "
+        + (if ($have | length) == 0 then "—"
+           else "\($have | map(.a) | add / length | f)/\($have | map(.b) | add / length | f) (\($have | length))" end)
+        + " |";
+    . as $all
+    | ($scenes | split(" ")) as $sc
+    | "| \($title) | " + ($sc | map(ascii_upcase) | join(" | ")) + " | AVG (scenes) |",
+      "|---|" + ($sc | map("---|") | join("")) + "---|",
+      ((reduce ($all[] | .row) as $r ([]; if any(.[]; . == $r) then . else . + [$r] end))[] as $name
+        | line($name; [$all[] | select(.row == $name)])),
+      ([$all[] | select(.row | startswith("NeuroSyM-SGAN recipe, seed"))] as $seeded
+        | ($seeded | map(.row) | unique | length) as $n
+        | if $n > 1 then line("NeuroSyM-SGAN recipe, mean of \($n) seeds"; $seeded) else empty end)
+  ' "$jsonl"
+}
+
+table ade fde "model ($split, pred $pred, $protocol; ADE/FDE, m)"
+echo
+table de_std fde_std "model ($split, pred $pred, $protocol; DE-STD/FDE-STD, m)"

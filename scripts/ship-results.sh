@@ -1,23 +1,36 @@
 #!/usr/bin/env bash
-# Ships the results table's seed-0 models: copies runs/exp/<scene>_<pred>_<arch>_s0.safetensors
-# into models/results/ (a sub-folder: the server serves only models/*.safetensors), then checks
-# every shipped file against the table's JSON lines: `neurosym-train eval` on it (scene protocol,
-# best of 20, evaluation seed 0, as scripts/exp-table.sh) must give the same ADE/FDE/DE-STD/FDE-STD,
-# bit for bit (the test src/train/tests/shipped_models.rs, which `cargo test` also runs).
-# Usage: scripts/ship-results.sh TABLE.jsonl
-#        scripts/ship-results.sh --check TABLE.jsonl   (check only, copy nothing)
+# Ships a results table's seed-0 models into models/results/ (sub-folders: the server serves only
+# models/*.safetensors), then checks every shipped file against its table's JSON lines:
+# `neurosym-train eval` on it (scene protocol, best of 20, evaluation seed 0) must give the same
+# ADE/FDE/DE-STD/FDE-STD, bit for bit (src/train/tests/shipped_models.rs, which `cargo test` also
+# runs; it names each set's tables).
+# Usage: scripts/ship-results.sh exp       (runs/exp/*_s0 -> models/results/)
+#        scripts/ship-results.sh recipe    (runs/recipe/<scene>_<pred>_recipe[_<arch>]_s0 ->
+#                                           models/results/recipe/<scene>_<pred>_<arch>_s0)
+#        scripts/ship-results.sh --check   (check only, copy nothing)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-copy=1
-if [[ "${1:-}" == --check ]]; then copy=0; shift; fi
-table="$1"
-mkdir -p models/results
-if [[ $copy -eq 1 ]]; then
-  for f in runs/exp/*_s0.safetensors; do
-    cp "$f" "models/results/$(basename "$f").tmp"
-    mv "models/results/$(basename "$f").tmp" "models/results/$(basename "$f")"
-  done
-fi
-# The check is the trainer's test (src/train/tests/shipped_models.rs), pointed at TABLE.
-NEUROSYM_RESULTS_TABLE="$(realpath "$table")" \
-  cargo test --release --locked -p neurosym-train --test shipped_models -- --nocapture
+# ship SRC DEST: copy through a temporary name, so a reader sees a whole file or none.
+ship() {
+  mkdir -p "$(dirname "$2")"
+  cp "$1" "$2.tmp"
+  mv "$2.tmp" "$2"
+}
+case "${1:-}" in
+  exp) for f in runs/exp/*_s0.safetensors; do ship "$f" "models/results/$(basename "$f")"; done ;;
+  recipe)
+    # runs/recipe/<scene>_<pred>_recipe[_<arch>]_s0 -> models/results/recipe/<scene>_<pred>_<arch>_s0
+    for scene in eth hotel univ zara1 zara2; do
+      for pred in 12 8; do
+        for arch in neurosym-sgan sgan neurosym-sgan-const; do
+          src="runs/recipe/${scene}_${pred}_recipe_${arch}_s0.safetensors"
+          [[ $arch == neurosym-sgan ]] && src="runs/recipe/${scene}_${pred}_recipe_s0.safetensors"
+          if [[ -f "$src" ]]; then ship "$src" "models/results/recipe/${scene}_${pred}_${arch}_s0.safetensors"; fi
+        done
+      done
+    done
+    ;;
+  --check) ;;
+  *) echo "usage: $0 exp|recipe|--check" >&2; exit 2 ;;
+esac
+cargo test --release --locked -p neurosym-train --test shipped_models -- --nocapture
