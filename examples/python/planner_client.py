@@ -9,6 +9,8 @@ The query uses ``ConsolidationMode.NONE`` so that the reply is handed over the m
 arrives (the default consolidation holds replies back until the query completes), and a
 timeout so that a planner never waits forever. The server sends exactly one reply: a
 Forecast, or an error reply whose payload is an ErrorReply ``{request_id, code, message}``.
+Each attempt carries the time left as ``options.deadline_ms``; an ``overloaded`` reply is
+retried after a capped exponential backoff with jitter, within the timeout.
 
 Exit codes: 0 forecast printed, 1 the server answered with an error reply, 2 anything else
 (no server answered, timeout, bad scene file).
@@ -18,7 +20,9 @@ import argparse
 import json
 import math
 import pathlib
+import random
 import sys
+import time
 
 import zenoh
 
@@ -47,7 +51,8 @@ def parse_args(argv):
     p.add_argument("--samples", type=int, help="samples K per agent (overrides the scene)")
     p.add_argument("--horizon", type=int, help="horizon in model steps (overrides the scene)")
     p.add_argument("--seed", type=int, help="sampler seed (overrides the scene)")
-    p.add_argument("--timeout", type=float, default=2.0, help="seconds to wait for the reply")
+    p.add_argument("--timeout", type=float, default=2.0,
+                   help="seconds to wait for a forecast, retries after `overloaded` included")
     p.add_argument("--format", choices=["summary", "json"], default="summary")
     # The zenoh flags of zenoh's own examples, as in the Rust CLI.
     p.add_argument("-c", "--config", help="zenoh configuration file (JSON5)")
@@ -84,15 +89,52 @@ def load_snapshot(args):
     return snapshot
 
 
-def predict(session, snapshot, model="default", timeout=2.0):
-    """Sends one snapshot and returns the forecast (a dict); raises ServerError or NoForecast."""
+def backoff_delays(min_delay=0.005, max_delay=0.2, rng=random):
+    """The waits after successive ``overloaded`` replies, seconds: capped exponential with
+    jitter, like the Rust client's (``min(min_delay * 2**n, max_delay)`` plus up to as much
+    again, at random). An endless generator; the deadline stops it."""
+    n = 0
+    while True:
+        base = min(min_delay * 2 ** n, max_delay)
+        yield base + rng.uniform(0.0, base)
+        n += 1
+
+
+def predict(session, snapshot, model="default", timeout=2.0, delays=None):
+    """Sends one snapshot and returns the forecast (a dict); raises ServerError or NoForecast.
+
+    ``timeout`` is the whole call's deadline: each attempt tells the server the time left
+    (``options.deadline_ms``), and an ``overloaded`` reply is retried after the next of
+    ``delays`` (default ``backoff_delays()``) while that wait ends before the deadline."""
+    deadline = time.monotonic() + timeout
+    delays = backoff_delays() if delays is None else delays
+    while True:
+        left = deadline - time.monotonic()
+        try:
+            return predict_once(session, snapshot, model, left)
+        except ServerError as e:
+            if e.code != "overloaded":
+                raise
+            delay = next(delays)
+            if time.monotonic() + delay >= deadline:
+                raise
+            time.sleep(delay)
+
+
+def predict_once(session, snapshot, model, timeout):
+    """One attempt of ``predict``, with ``options.deadline_ms`` set to ``timeout`` (or the
+    snapshot's own sooner deadline)."""
+    options = dict(snapshot.get("options") or {})
+    own = options.get("deadline_ms")
+    budget_ms = max(0, int(timeout * 1000))
+    options["deadline_ms"] = budget_ms if own is None else min(own, budget_ms)
     replies = session.get(
         PREDICT_PREFIX + model,
-        payload=json.dumps(snapshot).encode(),
+        payload=json.dumps(dict(snapshot, options=options)).encode(),
         encoding=zenoh.Encoding.APPLICATION_JSON,
         consolidation=zenoh.ConsolidationMode.NONE,
         target=zenoh.QueryTarget.BEST_MATCHING,
-        timeout=timeout,
+        timeout=max(timeout, 0.001),
     )
     for reply in replies:  # exactly one reply is expected: take the first
         if reply.ok is not None:

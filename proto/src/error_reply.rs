@@ -47,7 +47,8 @@ impl_message!(ErrorReply, "error_reply", bincode: true);
 
 /// Why a query failed. JSON: the snake_case name, for example `"bad_request"`.
 ///
-/// The set is closed in v1: a new code is a breaking change.
+/// The set is closed in v1: a new code is a breaking change, except `deadline_exceeded`,
+/// which only answers requests carrying `options.deadline_ms` (clients that know it).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum ErrorCode {
@@ -68,11 +69,14 @@ pub enum ErrorCode {
     PayloadTooLarge,
     /// The server is draining before exit and accepts no new work. Retry on another replica.
     ShuttingDown,
+    /// The request's `options.deadline_ms` passed while it waited, so it was not run. Sent
+    /// only to requests that carry a deadline. Not worth retrying: its caller has given up.
+    DeadlineExceeded,
 }
 
 impl ErrorCode {
     /// Every code, in declaration order.
-    pub const ALL: [ErrorCode; 7] = [
+    pub const ALL: [ErrorCode; 8] = [
         ErrorCode::BadRequest,
         ErrorCode::UnknownModel,
         ErrorCode::Overloaded,
@@ -80,6 +84,7 @@ impl ErrorCode {
         ErrorCode::UnsupportedVersion,
         ErrorCode::PayloadTooLarge,
         ErrorCode::ShuttingDown,
+        ErrorCode::DeadlineExceeded,
     ];
 
     /// The wire name, as in JSON (`"bad_request"`).
@@ -92,6 +97,7 @@ impl ErrorCode {
             ErrorCode::UnsupportedVersion => "unsupported_version",
             ErrorCode::PayloadTooLarge => "payload_too_large",
             ErrorCode::ShuttingDown => "shutting_down",
+            ErrorCode::DeadlineExceeded => "deadline_exceeded",
         }
     }
 

@@ -61,4 +61,4 @@ pub use model_info::{ModelInfo, ModelList, RejectedModel};
 pub use snapshot::{
     AgentKind, AgentTrack, Horizon, PredictOptions, Snapshot, StampedPoint, StaticObject,
 };
-pub use stats::{LatencySummary, OutcomeCounts, Stats};
+pub use stats::{LatencySummary, OutcomeCounts, Stats, StatsWindow};

@@ -119,6 +119,10 @@ pub struct PredictOptions {
     pub agents: Option<Vec<String>>,
     /// Whether to return the pairwise QTC states and alpha weights the model used.
     pub include_interactions: bool,
+    /// The caller's remaining budget, milliseconds, counted from the request's arrival at the
+    /// server: a request still queued when it has passed is answered `deadline_exceeded`
+    /// without running the model. Absent: no deadline.
+    pub deadline_ms: Option<u64>,
 }
 
 /// Forecast horizon, in model steps or in seconds.

@@ -35,6 +35,28 @@ pub struct Stats {
     pub inference_us: LatencySummary,
     /// Models loaded now.
     pub models: Vec<ModelRef>,
+    /// The same figures over the last minute only (absent from servers that keep none).
+    #[serde(default)]
+    pub window: Option<StatsWindow>,
+}
+
+/// A replica's figures over a recent window (the last 50 to 60 s): what `Stats` counts since
+/// start, over `seconds` only.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
+#[serde(default)]
+pub struct StatsWindow {
+    /// How many seconds the window covers.
+    pub seconds: f64,
+    /// Predict requests answered in the window, by outcome.
+    pub requests: OutcomeCounts,
+    /// Forward passes run in the window.
+    pub batches: u64,
+    /// End-to-end latency of the window's forecasts, microseconds.
+    pub latency_us: LatencySummary,
+    /// Queue waits of the window's forecasts, microseconds.
+    pub queue_us: LatencySummary,
+    /// The window's forward passes, microseconds (one value per batch).
+    pub inference_us: LatencySummary,
 }
 
 impl_message!(Stats, "stats", bincode: false);
@@ -61,6 +83,8 @@ pub struct OutcomeCounts {
     pub payload_too_large: u64,
     /// Answered `shutting_down`.
     pub shutting_down: u64,
+    /// Answered `deadline_exceeded`.
+    pub deadline_exceeded: u64,
 }
 
 impl OutcomeCounts {
@@ -74,6 +98,7 @@ impl OutcomeCounts {
             + self.unsupported_version
             + self.payload_too_large
             + self.shutting_down
+            + self.deadline_exceeded
     }
 }
 

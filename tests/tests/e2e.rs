@@ -5,7 +5,9 @@
 
 mod control;
 mod data;
+mod deadline;
 mod errors;
+mod metrics;
 mod overload;
 mod predict;
 mod reload;

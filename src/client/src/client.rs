@@ -2,8 +2,13 @@
 //!
 //! Predict queries go to one replica at a time, in turn, through the per-replica keys of the
 //! replicas found by [`Discovery`]; with none known they go to the shared key. A query that
-//! times out, finds its replica gone, or is answered `overloaded` / `shutting_down`, is sent
-//! once more to another replica (the retry budget is [`ClientOptions::retries`]); a timeout
+//! times out, finds its replica gone, or is answered `shutting_down`, is sent once more to
+//! another replica (the retry budget is [`ClientOptions::retries`]); one answered `overloaded`
+//! is sent again after a capped exponential backoff with jitter
+//! ([`ClientOptions::backoff`]), to another replica when one is known, as often as the backoff
+//! schedule and the predict's deadline allow, costing no retry. Every attempt carries
+//! `options.deadline_ms` = its timeout (or the caller's sooner one), so the server drops it
+//! unrun once the client has stopped waiting for it. A timeout
 //! with no other replica known goes to the same replica again (the query or its reply may have
 //! been dropped with a link). A query that reached no replica at all (no reply, no timeout) was
 //! in flight nowhere, so sending it again costs no retry; with retries on, the predict is
@@ -20,7 +25,8 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use neurosym_proto::{
-    Codec, DecodeLimits, ErrorReply, Forecast, Health, Message, ModelList, Snapshot, Stats, keys,
+    Codec, DecodeLimits, ErrorCode, ErrorReply, Forecast, Health, Message, ModelList, Snapshot,
+    Stats, keys,
 };
 use tracing::{debug, instrument};
 use zenoh::bytes::{Encoding, ZBytes};
@@ -139,9 +145,10 @@ impl Client {
     #[instrument(level = "debug", skip_all, fields(model = %model, request_id = %snapshot.request_id))]
     pub async fn predict(&self, snapshot: &Snapshot, model: &str) -> Result<Forecast> {
         check_model(model)?;
-        // Encoded once: a retry sends the very same bytes.
-        let payload = ZBytes::from(self.inner.opts.codec.encode(snapshot)?);
+        // Each attempt carries its own deadline (its timeout), so the copy is re-encoded.
+        let mut wire = snapshot.clone();
         let mut retries_left = self.inner.opts.retries;
+        let mut backoff = self.inner.opts.backoff.delays();
         // Attempts that reached no replica cost no retry (unless retries are off), so the whole
         // predict is bounded by time instead (`ClientOptions::predict_bound`): no attempt runs
         // past the deadline.
@@ -154,6 +161,8 @@ impl Client {
         loop {
             let left = deadline.saturating_duration_since(tokio::time::Instant::now());
             let timeout = self.inner.opts.timeout.min(left);
+            let payload =
+                encode_with_deadline(self.inner.opts.codec, snapshot, &mut wire, timeout)?;
             let err = match self.attempt(&target, model, &payload, timeout).await {
                 Ok(forecast) => return Ok(forecast),
                 Err(err) => err,
@@ -163,6 +172,20 @@ impl Client {
                 || tokio::time::Instant::now() >= deadline
             {
                 return Err(err);
+            }
+            if err.code() == Some(ErrorCode::Overloaded) {
+                // Backed off, then sent again (elsewhere when another replica is known), for
+                // as long as the schedule and the deadline allow; it costs no retry.
+                let Some(delay) = backoff.next() else {
+                    return Err(err);
+                };
+                if tokio::time::Instant::now() + delay >= deadline {
+                    return Err(err);
+                }
+                tokio::time::sleep(delay).await;
+                target = self.next_after_overload(target, &mut tried);
+                debug!(cause = %err, ?delay, to = ?target, "retrying an overloaded predict");
+                continue;
             }
             // A query that no queryable received (`NoReply`: the route was not there, say
             // while a router relays the replicas' declarations again) was not in flight
@@ -204,8 +227,8 @@ impl Client {
                         again => again,
                     }
                 }
-                // An overload or a shutdown with no other replica known: another try would
-                // hit the same server again.
+                // A shutdown with no other replica known: another try would hit the same
+                // server again.
                 Target::Shared => return Err(err),
                 next => next,
             };
@@ -222,9 +245,10 @@ impl Client {
         model: &str,
     ) -> Result<Forecast> {
         check_model(model)?;
-        let payload = ZBytes::from(self.inner.opts.codec.encode(snapshot)?);
-        self.attempt(target, model, &payload, self.inner.opts.timeout)
-            .await
+        let timeout = self.inner.opts.timeout;
+        let mut wire = snapshot.clone();
+        let payload = encode_with_deadline(self.inner.opts.codec, snapshot, &mut wire, timeout)?;
+        self.attempt(target, model, &payload, timeout).await
     }
 
     /// The models served (`neurosym/v1/models`): the first replica's answer (replicas are
@@ -261,6 +285,21 @@ impl Client {
             .as_ref()
             .and_then(|d| d.next(tried))
             .map_or(Target::Shared, Target::Replica)
+    }
+
+    /// Where an overloaded attempt at `target` goes after its backoff: the next replica not
+    /// tried yet, else (all tried) the next in turn again, else the shared key.
+    fn next_after_overload(&self, target: Target, tried: &mut Vec<String>) -> Target {
+        if let Target::Replica(zid) = target {
+            tried.push(zid);
+        }
+        match self.pick(tried) {
+            Target::Shared => {
+                tried.clear();
+                self.pick(tried)
+            }
+            next => next,
+        }
     }
 
     /// Whether `zid` is a known replica now (`true` without discovery: nothing is known to
@@ -443,6 +482,24 @@ impl Client {
             },
         }
     }
+}
+
+/// `snapshot` encoded with `options.deadline_ms` set to `timeout` (or the caller's own deadline
+/// when that is sooner), through the reusable copy `wire`.
+fn encode_with_deadline(
+    codec: Codec,
+    snapshot: &Snapshot,
+    wire: &mut Snapshot,
+    timeout: Duration,
+) -> Result<ZBytes> {
+    let timeout_ms = u64::try_from(timeout.as_millis()).unwrap_or(u64::MAX);
+    wire.options.deadline_ms = Some(
+        snapshot
+            .options
+            .deadline_ms
+            .map_or(timeout_ms, |own| own.min(timeout_ms)),
+    );
+    Ok(ZBytes::from(codec.encode(&*wire)?))
 }
 
 fn check_model(model: &str) -> Result<()> {

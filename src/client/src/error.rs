@@ -159,6 +159,7 @@ mod tests {
             ErrorCode::Internal,
             ErrorCode::UnsupportedVersion,
             ErrorCode::PayloadTooLarge,
+            ErrorCode::DeadlineExceeded,
         ] {
             assert!(!server(code).is_retryable_elsewhere(), "{code}");
         }

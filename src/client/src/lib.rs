@@ -15,7 +15,9 @@
 //!   health, stats.
 //! - [`discovery`]: [`Discovery`], the live replica set from liveliness tokens, and
 //!   [`ReplicaSet`], its round-robin rotation.
-//! - [`options`]: [`ClientOptions`]: codec, timeout, retries.
+//! - [`options`]: [`ClientOptions`]: codec, timeout, retries, backoff.
+//! - [`backoff`]: [`OverloadBackoff`], the delays before a predict is sent again after
+//!   `overloaded`.
 //! - [`error`]: [`ClientError`], every failure as a typed variant.
 //! - [`zenoh_args`]: [`ZenohArgs`], zenoh's example flags, into a `zenoh::Config` (defined once, in
 //!   `neurosym-proto` behind its `zenoh` feature, and re-exported here).
@@ -23,6 +25,7 @@
 //!   `models`, `health` and `stats` talk to a server.
 //! - [`load`]: `neurosym load`, the load tester (open and closed loop, HDR latency report).
 
+pub mod backoff;
 pub mod cli;
 pub mod client;
 pub mod discovery;
@@ -31,6 +34,7 @@ pub mod load;
 pub mod options;
 pub use neurosym_proto::zenoh_args;
 
+pub use backoff::OverloadBackoff;
 pub use client::{Client, Target};
 pub use discovery::{Discovery, ReplicaSet};
 pub use error::{ClientError, Result};

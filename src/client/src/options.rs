@@ -4,6 +4,8 @@ use std::time::Duration;
 
 use neurosym_proto::Codec;
 
+use crate::backoff::OverloadBackoff;
+
 /// Default per-attempt timeout: generous for a CPU forward of a busy scene with K = 20, short
 /// enough for a planner to fall back.
 pub const DEFAULT_TIMEOUT: Duration = Duration::from_secs(2);
@@ -25,7 +27,9 @@ pub struct ClientOptions {
     /// How many times a failed predict is sent again, each time to a replica not tried yet
     /// (the same one after a timeout when no other is known), when the failure is worth it
     /// (timeout, replica gone, `overloaded`, `shutting_down`). An attempt that reached no
-    /// replica at all costs no retry. 0 turns re-sending off: one attempt, whatever happens.
+    /// replica at all costs no retry, nor does an `overloaded` one (it is retried after a
+    /// backoff, see [`ClientOptions::backoff`]). 0 turns re-sending off: one attempt, whatever
+    /// happens.
     /// Forecasts are idempotent (same request, same seed, same answer), so a retry is safe.
     pub retries: u32,
     /// Largest reply payload accepted, in bytes.
@@ -33,6 +37,8 @@ pub struct ClientOptions {
     /// Spread predict queries over the replicas found through their liveliness tokens.
     /// `false` sends every query to the shared key, where zenoh picks the nearest replica.
     pub discovery: bool,
+    /// The delays before sending a predict again after `overloaded`, within its deadline.
+    pub backoff: OverloadBackoff,
 }
 
 impl ClientOptions {
@@ -57,6 +63,7 @@ impl Default for ClientOptions {
             retries: 1,
             max_reply_bytes: DEFAULT_MAX_REPLY_BYTES,
             discovery: true,
+            backoff: OverloadBackoff::default(),
         }
     }
 }

@@ -121,3 +121,77 @@ async fn python_client_gets_a_forecast_from_the_server() -> anyhow::Result<()> {
     );
     server.stop().await
 }
+
+/// The Python client's backoff, against a fake session that answers `overloaded` then a
+/// forecast: delays within their bounds, retries until the forecast, each attempt with the
+/// time left as `deadline_ms`, and no wait past the deadline.
+const BACKOFF_CHECK: &str = r#"
+import json, random, sys
+sys.path.insert(0, sys.argv[1])
+import planner_client as p
+
+d = p.backoff_delays(0.01, 0.08, random.Random(1))
+for n in range(6):
+    base = min(0.01 * 2 ** n, 0.08)
+    x = next(d)
+    assert base <= x < 2 * base, (n, x)
+
+class Payload:
+    def __init__(self, b): self.b = b
+    def to_bytes(self): return self.b
+
+class Sample:
+    def __init__(self, b): self.payload = Payload(b)
+
+class Err:
+    encoding = "application/json"
+    def __init__(self, code):
+        self.payload = Payload(json.dumps({"code": code, "message": "m"}).encode())
+
+class Reply:
+    def __init__(self, ok=None, err=None): self.ok, self.err = ok, err
+
+class Session:
+    def __init__(self, codes): self.codes, self.sent = codes, []
+    def get(self, key, payload, **kw):
+        self.sent.append(json.loads(payload)["options"]["deadline_ms"])
+        code = self.codes.pop(0)
+        if code == "ok":
+            return [Reply(ok=Sample(b'{"f": 1}'))]
+        return [Reply(err=Err(code))]
+
+s = Session(["overloaded", "overloaded", "ok"])
+assert p.predict(s, {"options": {}}, timeout=2.0, delays=iter([0.001] * 5)) == {"f": 1}
+assert len(s.sent) == 3 and all(0 < ms <= 2000 for ms in s.sent), s.sent
+assert s.sent[0] >= s.sent[2], s.sent
+
+s = Session(["overloaded"] * 10)
+try:
+    p.predict(s, {}, timeout=0.05, delays=iter([0.03] * 10))
+    raise SystemExit("overloaded was not raised")
+except p.ServerError as e:
+    assert e.code == "overloaded"
+assert len(s.sent) == 2, s.sent  # one 30 ms wait fits in 50 ms, a second does not
+
+s = Session(["bad_request", "ok"])
+try:
+    p.predict(s, {}, timeout=1.0)
+    raise SystemExit("bad_request was retried")
+except p.ServerError as e:
+    assert e.code == "bad_request" and len(s.sent) == 1
+print("backoff ok")
+"#;
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn python_client_backs_off_on_overloaded_within_its_deadline() -> anyhow::Result<()> {
+    ensure_zenoh_module().await?;
+    let dir = repo_root().join("examples/python");
+    let out = python(&["-c", BACKOFF_CHECK, &dir.to_string_lossy()]).await?;
+    assert!(
+        out.status.success() && text(&out.stdout).contains("backoff ok"),
+        "stdout:\n{}\nstderr:\n{}",
+        text(&out.stdout),
+        text(&out.stderr)
+    );
+    Ok(())
+}

@@ -50,6 +50,9 @@ pub struct ServeConfig {
     /// `127.0.0.1:7449`; none by default (a fixed port would collide between replicas sharing a
     /// network namespace).
     pub probe_listen: Option<SocketAddr>,
+    /// Where to serve Prometheus metrics (`GET /metrics`), e.g. `0.0.0.0:9464`; none by
+    /// default.
+    pub metrics_listen: Option<SocketAddr>,
 }
 
 impl Default for ServeConfig {
@@ -69,6 +72,7 @@ impl Default for ServeConfig {
             resample: ResampleConfig::default(),
             cv: CvConfig::default(),
             probe_listen: None,
+            metrics_listen: None,
         }
     }
 }

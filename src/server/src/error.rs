@@ -104,6 +104,17 @@ pub enum ServeError {
         /// The queue's capacity.
         capacity: usize,
     },
+    /// The request's deadline (`options.deadline_ms` after its arrival) passed before a
+    /// worker could run it.
+    #[error(
+        "the request's deadline of {deadline_ms} ms passed after {waited_ms} ms in the queue; it was not run"
+    )]
+    DeadlineExceeded {
+        /// The request's `options.deadline_ms`.
+        deadline_ms: u64,
+        /// How long it had waited when a worker took it, ms.
+        waited_ms: u64,
+    },
     /// The server is draining before exit.
     #[error("the server is shutting down and accepts no new requests; retry on another replica")]
     ShuttingDown,

@@ -28,7 +28,11 @@
 //! - `error`: `ServeError`, every failure as a typed variant.
 //! - `registry`: `ModelRegistry`, the served models behind an `ArcSwap`.
 //! - `watcher`: `Watcher`, the models-folder poller (hot reload).
-//! - `stats`: `ServerStats`, counters and HDR latency histograms.
+//! - `stats`: `ServerStats`, counters and HDR latency histograms, since start and (`window`)
+//!   over the last minute, feeding `metrics` too; `outcome`: their per-outcome counter layout.
+//! - `metrics`: `Metrics`, the Prometheus series; `metrics_http`: the `/metrics` listener
+//!   (`--metrics-listen`).
+//! - [`logging`]: [`LogFormat`] (`--log-format text|json`) and [`init_logging`].
 //! - `shutdown`: [`shutdown_signal`] and the `Shutdown` listener.
 //! - `probe`: the container health probe: a local listener answering this replica's health,
 //!   and [`probe()`], its client (`neurosym-server probe`).
@@ -45,6 +49,10 @@ mod config;
 mod error;
 mod forecast;
 mod interaction;
+pub mod logging;
+mod metrics;
+mod metrics_http;
+mod outcome;
 mod prepare;
 mod probe;
 mod queue;
@@ -55,9 +63,11 @@ mod service;
 mod shutdown;
 mod stats;
 mod watcher;
+mod window;
 mod worker;
 
 pub use config::{ConfigError, CvConfig, Limits, ResampleConfig, ServeConfig};
+pub use logging::{LogFormat, init_logging};
 pub use neurosym_proto::zenoh_args::{ZenohArgs, ZenohConfigError, ZenohMode};
 pub use probe::probe;
 pub use serve_args::ServeArgs;

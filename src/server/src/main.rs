@@ -8,8 +8,7 @@ use std::time::Duration;
 use anyhow::Context;
 use clap::Parser;
 use neurosym_proto::HealthStatus;
-use neurosym_server::{ServeArgs, ZenohArgs, probe, run, shutdown_signal};
-use tracing_subscriber::EnvFilter;
+use neurosym_server::{LogFormat, ServeArgs, ZenohArgs, init_logging, probe, run, shutdown_signal};
 
 /// NeuroSyM forecast server: answers scene snapshots on neurosym/v1/predict/<model> over Zenoh.
 #[derive(Debug, Parser)]
@@ -17,6 +16,16 @@ use tracing_subscriber::EnvFilter;
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
+    /// Log lines on stderr: text (coloured only on a terminal) or json (one object per line,
+    /// for containers); RUST_LOG filters them [default: text].
+    #[arg(
+        long,
+        env = "NEUROSYM_LOG_FORMAT",
+        value_name = "FORMAT",
+        value_enum,
+        default_value_t
+    )]
+    log_format: LogFormat,
     #[command(flatten)]
     serve: ServeArgs,
     #[command(flatten)]
@@ -44,10 +53,8 @@ struct ProbeArgs {
 fn main() -> ExitCode {
     // Before any thread exists (see the function's docs).
     neurosym_nets::default_single_threaded_math();
-    let filter =
-        EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info,zenoh=warn"));
-    tracing_subscriber::fmt().with_env_filter(filter).init();
     let cli = Cli::parse();
+    init_logging(cli.log_format);
     if let Some(Command::Probe(args)) = &cli.command {
         return run_probe(args);
     }

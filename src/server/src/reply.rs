@@ -5,13 +5,16 @@
 //! takes their answer ([`Request`]), then sends it. One that is dropped without replying (a bug,
 //! or a panic unwinding through a worker) answers `internal` from its `Drop`, so no query is ever
 //! left without a reply. Replying drops the `Query`, which tells zenoh the query is complete.
+//!
+//! Every error reply is logged here, once, with its request id, code and model ([`log_error`]):
+//! `error` for `internal`, `info` for the rest (docs/operations.md, "Logs").
 
 use std::borrow::Cow;
 use std::sync::Arc;
 use std::time::Instant;
 
 use neurosym_proto::{Codec, ErrorCode, ErrorReply, Forecast};
-use tracing::{debug, warn};
+use tracing::{error, info, warn};
 use zenoh::Wait;
 use zenoh::query::Query;
 
@@ -35,6 +38,7 @@ pub fn error_code(err: &ServeError) -> ErrorCode {
         ServeError::UnknownModel { .. } => ErrorCode::UnknownModel,
         ServeError::Overloaded { .. } => ErrorCode::Overloaded,
         ServeError::ShuttingDown => ErrorCode::ShuttingDown,
+        ServeError::DeadlineExceeded { .. } => ErrorCode::DeadlineExceeded,
         ServeError::Inference { .. } | ServeError::Encode(_) | ServeError::Internal(_) => {
             ErrorCode::Internal
         }
@@ -52,6 +56,8 @@ pub struct Responder {
     codec: Codec,
     arrived: Instant,
     request_id: String,
+    /// The model label of the stats and metrics: the resolved model's name, `""` until then.
+    model: String,
     stats: Arc<ServerStats>,
 }
 
@@ -67,6 +73,7 @@ impl std::fmt::Debug for Responder {
             )
             .field("codec", &self.codec)
             .field("request_id", &self.request_id)
+            .field("model", &self.model)
             .finish()
     }
 }
@@ -79,8 +86,14 @@ impl Responder {
             codec,
             arrived,
             request_id: String::new(),
+            model: String::new(),
             stats,
         }
+    }
+
+    /// Labels this request's stats and metrics with `model` (the name its key resolved to).
+    pub fn set_model(&mut self, model: &str) {
+        model.clone_into(&mut self.model);
     }
 
     /// Replies with `forecast`, filling in `timings.total_us`; `queue_us` is recorded in stats.
@@ -100,9 +113,9 @@ impl Responder {
                 {
                     warn!(cause = %e, request_id = %forecast.request_id, "sending a forecast failed");
                 }
-                self.stats.record_outcome(None);
+                self.stats.record_outcome(&self.model, None);
                 self.stats
-                    .record_request(total_us, forecast.timings.queue_us);
+                    .record_request(&self.model, total_us, forecast.timings.queue_us);
             }
             Err(e) => {
                 self.query = Some(query);
@@ -114,13 +127,34 @@ impl Responder {
     /// Replies with the error reply of `err`.
     pub fn send_error(mut self, err: &ServeError) {
         if let Some(query) = self.query.take() {
-            reply_error(
-                &query,
-                self.codec,
-                &error_reply(err, &self.request_id),
-                &self.stats,
-            );
+            self.reply_error(&query, &error_reply(err, &self.request_id));
         }
+    }
+
+    /// Sends `reply` with `reply_err` in this request's codec (JSON if that fails), logs it
+    /// and counts it.
+    fn reply_error(&self, query: &Query, reply: &ErrorReply) {
+        log_error(reply, &self.model);
+        let (codec, bytes) = match self.codec.encode(reply) {
+            Ok(bytes) => (self.codec, bytes),
+            // An ErrorReply always encodes; fall back to JSON rather than leave the query
+            // unanswered.
+            Err(_) => (Codec::Json, serde_json::to_vec(reply).unwrap_or_default()),
+        };
+        if let Err(e) = query.reply_err(bytes).encoding(codec.encoding()).wait() {
+            warn!(cause = %e, request_id = %reply.request_id, code = %reply.code, "sending an error reply failed");
+        }
+        self.stats.record_outcome(&self.model, Some(reply.code));
+    }
+}
+
+/// The one log line of an error reply.
+fn log_error(reply: &ErrorReply, model: &str) {
+    let (request_id, code, message) = (&reply.request_id, reply.code.as_str(), &reply.message);
+    if reply.code == ErrorCode::Internal {
+        error!(request_id = %request_id, code, model, detail = %message, "error reply");
+    } else {
+        info!(request_id = %request_id, code, model, detail = %message, "error reply");
     }
 }
 
@@ -155,30 +189,11 @@ impl Request for Responder {
 impl Drop for Responder {
     fn drop(&mut self) {
         if let Some(query) = self.query.take() {
+            // Its `internal` error reply says so in the log.
             let err = ServeError::Internal(
                 "the server dropped this request without answering it (a bug)".into(),
             );
-            warn!(request_id = %self.request_id, "request dropped unanswered; replying internal");
-            reply_error(
-                &query,
-                self.codec,
-                &error_reply(&err, &self.request_id),
-                &self.stats,
-            );
+            self.reply_error(&query, &error_reply(&err, &self.request_id));
         }
     }
-}
-
-/// Sends `reply` with `reply_err` in `codec` (JSON if that fails) and counts it.
-fn reply_error(query: &Query, codec: Codec, reply: &ErrorReply, stats: &ServerStats) {
-    debug!(code = %reply.code, request_id = %reply.request_id, message = %reply.message, "error reply");
-    let (codec, bytes) = match codec.encode(reply) {
-        Ok(bytes) => (codec, bytes),
-        // An ErrorReply always encodes; fall back to JSON rather than leave the query unanswered.
-        Err(_) => (Codec::Json, serde_json::to_vec(reply).unwrap_or_default()),
-    };
-    if let Err(e) = query.reply_err(bytes).encoding(codec.encoding()).wait() {
-        warn!(cause = %e, code = %reply.code, "sending an error reply failed");
-    }
-    stats.record_outcome(Some(reply.code));
 }

@@ -114,6 +114,10 @@ pub struct ServeArgs {
     /// [default: none].
     #[arg(long, env = "NEUROSYM_PROBE_LISTEN", value_name = "ADDR")]
     pub probe_listen: Option<SocketAddr>,
+    /// Serve Prometheus metrics (`GET /metrics`, OpenMetrics text) on this address, e.g.
+    /// 0.0.0.0:9464, for a Prometheus to scrape [default: none, no metrics endpoint].
+    #[arg(long, env = "NEUROSYM_METRICS_LISTEN", value_name = "ADDR")]
+    pub metrics_listen: Option<SocketAddr>,
 }
 
 impl ServeArgs {
@@ -159,6 +163,9 @@ impl ServeArgs {
         set(&mut cfg.cv.speed_std, &self.cv_speed_std);
         if self.probe_listen.is_some() {
             cfg.probe_listen = self.probe_listen;
+        }
+        if self.metrics_listen.is_some() {
+            cfg.metrics_listen = self.metrics_listen;
         }
     }
 }

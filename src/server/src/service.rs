@@ -36,6 +36,7 @@ use zenoh::query::{Query, Queryable};
 
 use crate::config::ServeConfig;
 use crate::error::ServeError;
+use crate::metrics::{Live, ModelInfo};
 use crate::queue::{BatchQueue, PushError};
 use crate::registry::ModelRegistry;
 use crate::reply::Responder;
@@ -137,6 +138,28 @@ async fn serve(
         }
         None => None,
     };
+    let metrics = match cfg.metrics_listen {
+        Some(addr) => {
+            let weak = Arc::downgrade(&service);
+            // Weak: the metrics live in the service's stats, so a strong reference would
+            // keep the service alive forever.
+            ctx.stats.metrics().set_live(Arc::new(move || {
+                weak.upgrade().map_or_else(Live::gone, |s| s.live())
+            }));
+            match crate::metrics_http::listen(addr, ctx.stats.clone()).await {
+                Ok(task) => Some(task),
+                Err(e) => {
+                    ctx.queue.close();
+                    if let Some(probe) = probe {
+                        probe.abort();
+                    }
+                    let _ = tokio::task::spawn_blocking(move || workers.join()).await;
+                    return Err(e);
+                }
+            }
+        }
+        None => None,
+    };
     let (notify_shutdown, _) = broadcast::channel::<()>(1);
     let (tasks_done_tx, mut tasks_done) = mpsc::channel::<()>(1);
     {
@@ -181,6 +204,10 @@ async fn serve(
         if let Err(e) = queryable.undeclare().await {
             warn!(cause = %e, "undeclaring a queryable failed");
         }
+    }
+    if let Some(metrics) = metrics {
+        metrics.abort();
+        let _ = metrics.await;
     }
     if let Some(probe) = probe {
         // Wait for the cancelled task to drop its listener, so that once `serve` returns no
@@ -276,7 +303,7 @@ impl Service {
         let key = model
             .is_none()
             .then(|| query.key_expr().as_str().to_owned());
-        let responder = Responder::new(query, codec, arrived, ctx.stats.clone());
+        let mut responder = Responder::new(query, codec, arrived, ctx.stats.clone());
         if self.draining.load(Ordering::SeqCst) {
             return responder.send_error(&ServeError::ShuttingDown);
         }
@@ -291,11 +318,14 @@ impl Service {
             });
         };
         let catalog = ctx.registry.snapshot();
-        if catalog.resolve(&model).is_none() {
-            return responder.send_error(&ServeError::UnknownModel {
-                name: model,
-                available: catalog.names(),
-            });
+        match catalog.resolve(&model) {
+            Some(served) => responder.set_model(served.name()),
+            None => {
+                return responder.send_error(&ServeError::UnknownModel {
+                    name: model,
+                    available: catalog.names(),
+                });
+            }
         }
         drop(catalog);
         let job = Job {
@@ -350,6 +380,30 @@ impl Service {
             queue_depth: to_u32(depth),
             queue_capacity: to_u32(capacity),
             workers: to_u32(ctx.cfg.workers.get()),
+        }
+    }
+
+    /// What a metrics scrape reads: queue, health and loaded models, now.
+    fn live(&self) -> Live {
+        let health = self.health();
+        let models = self
+            .ctx
+            .registry
+            .snapshot()
+            .model_list()
+            .models
+            .into_iter()
+            .map(|m| ModelInfo {
+                name: m.name,
+                version: m.version,
+                architecture: m.architecture,
+            })
+            .collect();
+        Live {
+            queue_depth: health.queue_depth as usize,
+            queue_capacity: health.queue_capacity as usize,
+            status: health.status,
+            models,
         }
     }
 

@@ -1,5 +1,7 @@
 //! `ServerStats`: request counters per outcome, batch sizes, latency histograms and model-reload
-//! counters of one replica, summarised into the `neurosym/v1/stats/<zid>` reply.
+//! counters of one replica, summarised into the `neurosym/v1/stats/<zid>` reply, since start
+//! and over the last minute ([`Window`]); every value recorded here also goes to the
+//! Prometheus series ([`Metrics`]).
 //!
 //! Counters are atomics; histograms (`hdrhistogram`, 3 significant digits, 1 µs to 1 h) sit
 //! behind a mutex each, taken once per request or batch for a few nanoseconds.
@@ -12,6 +14,10 @@ use std::time::{Duration, Instant};
 use hdrhistogram::Histogram;
 use neurosym_proto::{ErrorCode, LatencySummary, ModelRef, OutcomeCounts, PROTOCOL_VERSION, Stats};
 use serde::Serialize;
+
+use crate::metrics::Metrics;
+use crate::outcome::{OUTCOMES, outcome_counts, outcome_index};
+use crate::window::Window;
 
 /// Highest value a latency histogram tracks, µs (one hour); larger values are clamped.
 const MAX_TRACKED_US: u64 = 3_600_000_000;
@@ -53,13 +59,15 @@ pub struct StatsReply {
 #[derive(Debug)]
 pub struct ServerStats {
     started: Instant,
-    outcomes: [AtomicU64; 1 + ErrorCode::ALL.len()],
+    outcomes: [AtomicU64; OUTCOMES],
     batches: AtomicU64,
     batch_sizes: Mutex<BTreeMap<u32, u64>>,
     latency: Mutex<Histogram<u64>>,
     queue: Mutex<Histogram<u64>>,
     inference: Mutex<Histogram<u64>>,
     reloads: [AtomicU64; 3],
+    window: Window,
+    metrics: Metrics,
 }
 
 fn histogram() -> Histogram<u64> {
@@ -77,13 +85,6 @@ pub fn micros(d: Duration) -> u64 {
     u64::try_from(d.as_micros()).unwrap_or(u64::MAX)
 }
 
-fn outcome_index(code: Option<ErrorCode>) -> usize {
-    match code {
-        None => 0,
-        Some(code) => 1 + ErrorCode::ALL.iter().position(|c| *c == code).unwrap_or(0),
-    }
-}
-
 impl Default for ServerStats {
     fn default() -> Self {
         Self::new()
@@ -93,8 +94,9 @@ impl Default for ServerStats {
 impl ServerStats {
     /// Empty counters; uptime counts from now.
     pub fn new() -> Self {
+        let started = Instant::now();
         Self {
-            started: Instant::now(),
+            started,
             outcomes: std::array::from_fn(|_| AtomicU64::new(0)),
             batches: AtomicU64::new(0),
             batch_sizes: Mutex::new(BTreeMap::new()),
@@ -102,7 +104,14 @@ impl ServerStats {
             queue: Mutex::new(histogram()),
             inference: Mutex::new(histogram()),
             reloads: std::array::from_fn(|_| AtomicU64::new(0)),
+            window: Window::new(started),
+            metrics: Metrics::new(),
         }
+    }
+
+    /// The Prometheus series fed by this replica's records.
+    pub fn metrics(&self) -> &Metrics {
+        &self.metrics
     }
 
     /// Seconds since start.
@@ -110,23 +119,33 @@ impl ServerStats {
         self.started.elapsed().as_secs_f64()
     }
 
-    /// Counts one answered predict request: `None` for a forecast, else its error code.
-    pub fn record_outcome(&self, code: Option<ErrorCode>) {
-        self.outcomes[outcome_index(code)].fetch_add(1, Ordering::Relaxed);
+    /// Counts one answered predict request of `model` (`""` when none was resolved): `None`
+    /// for a forecast, else its error code.
+    pub fn record_outcome(&self, model: &str, code: Option<ErrorCode>) {
+        let i = outcome_index(code);
+        self.outcomes[i].fetch_add(1, Ordering::Relaxed);
+        self.window.record_outcome(Instant::now(), i);
+        self.metrics.record_outcome(model, code);
     }
 
-    /// Records the latencies of one forecast: arrival to reply, and time in the queue.
-    pub fn record_request(&self, total_us: u64, queue_us: u64) {
+    /// Records the latencies of one forecast of `model`: arrival to reply, and time in the
+    /// queue.
+    pub fn record_request(&self, model: &str, total_us: u64, queue_us: u64) {
         lock(&self.latency).saturating_record(total_us.max(1));
         lock(&self.queue).saturating_record(queue_us.max(1));
+        self.window
+            .record_request(Instant::now(), total_us, queue_us);
+        self.metrics.record_request(model, total_us, queue_us);
     }
 
-    /// Records one forward pass of `size` requests.
-    pub fn record_batch(&self, size: usize, inference_us: u64) {
+    /// Records one forward pass of `size` requests of `model`.
+    pub fn record_batch(&self, model: &str, size: usize, inference_us: u64) {
         self.batches.fetch_add(1, Ordering::Relaxed);
-        let size = u32::try_from(size).unwrap_or(u32::MAX);
-        *lock(&self.batch_sizes).entry(size).or_insert(0) += 1;
+        let n = u32::try_from(size).unwrap_or(u32::MAX);
+        *lock(&self.batch_sizes).entry(n).or_insert(0) += 1;
         lock(&self.inference).saturating_record(inference_us.max(1));
+        self.window.record_batch(Instant::now(), inference_us);
+        self.metrics.record_batch(model, size, inference_us);
     }
 
     /// Counts one model-file event.
@@ -137,22 +156,12 @@ impl ServerStats {
             ReloadResult::Unloaded => 2,
         };
         self.reloads[i].fetch_add(1, Ordering::Relaxed);
+        self.metrics.record_reload(result);
     }
 
     /// Requests answered so far, by outcome.
     pub fn outcomes(&self) -> OutcomeCounts {
-        let get =
-            |code: Option<ErrorCode>| self.outcomes[outcome_index(code)].load(Ordering::Relaxed);
-        OutcomeCounts {
-            ok: get(None),
-            bad_request: get(Some(ErrorCode::BadRequest)),
-            unknown_model: get(Some(ErrorCode::UnknownModel)),
-            overloaded: get(Some(ErrorCode::Overloaded)),
-            internal: get(Some(ErrorCode::Internal)),
-            unsupported_version: get(Some(ErrorCode::UnsupportedVersion)),
-            payload_too_large: get(Some(ErrorCode::PayloadTooLarge)),
-            shutting_down: get(Some(ErrorCode::ShuttingDown)),
-        }
+        outcome_counts(|i| self.outcomes[i].load(Ordering::Relaxed))
     }
 
     /// Reload counters so far.
@@ -190,6 +199,7 @@ impl ServerStats {
             queue_us: LatencySummary::from(&*lock(&self.queue)),
             inference_us: LatencySummary::from(&*lock(&self.inference)),
             models,
+            window: Some(self.window.summary(Instant::now())),
         };
         StatsReply {
             stats,
@@ -205,15 +215,15 @@ mod tests {
     #[test]
     fn counters_and_summaries_add_up() {
         let s = ServerStats::new();
-        s.record_outcome(None);
-        s.record_outcome(Some(ErrorCode::Overloaded));
-        s.record_outcome(Some(ErrorCode::ShuttingDown));
+        s.record_outcome("cv", None);
+        s.record_outcome("", Some(ErrorCode::Overloaded));
+        s.record_outcome("cv", Some(ErrorCode::ShuttingDown));
         for us in 1..=100 {
-            s.record_request(us * 10, us);
+            s.record_request("cv", us * 10, us);
         }
-        s.record_batch(2, 50);
-        s.record_batch(2, 70);
-        s.record_batch(5, 90);
+        s.record_batch("cv", 2, 50);
+        s.record_batch("cv", 2, 70);
+        s.record_batch("cv", 5, 90);
         s.record_reload(ReloadResult::Error);
         let r = s.reply("z", 1, 4, vec![]);
         assert_eq!(r.stats.requests.total(), 3);
@@ -240,5 +250,9 @@ mod tests {
         let json = serde_json::to_value(&r).expect("serialisable");
         assert_eq!(json["model_reloads"]["error"], 1);
         assert_eq!(json["zid"], "z");
+        // Everything happened just now: the window holds all of it.
+        let window = r.stats.window.expect("a window");
+        assert_eq!(window.requests, r.stats.requests);
+        assert_eq!((window.batches, window.latency_us.count), (3, 100));
     }
 }

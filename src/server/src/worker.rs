@@ -4,7 +4,9 @@
 //! Per batch, a worker loads the registry once and keeps that snapshot for the whole batch: the
 //! batch is the oldest queued request plus every queued request that resolves to the same model
 //! in that snapshot (up to `max_batch`). Each request is decoded, validated and prepared on the
-//! worker; the ones that fail get their error at once, the rest share one `predict_batch`. If the
+//! worker; the ones that fail get their error at once, and so does a request whose
+//! `options.deadline_ms` has passed since it arrived (`deadline_exceeded`, no forward), the
+//! rest share one `predict_batch`. If the
 //! batch forward fails, each request is retried alone so one bad scene cannot fail the others.
 //!
 //! The worker knows no transport: a queued [`Job`] carries a [`Request`], which gives the bytes
@@ -186,14 +188,31 @@ impl<R: Request> Ready<R> {
     }
 }
 
-fn decode_and_prepare(
+/// `deadline_exceeded` when `snapshot`'s deadline, counted from `arrived`, is not after `now`.
+fn check_deadline(snapshot: &Snapshot, arrived: Instant, now: Instant) -> Result<(), ServeError> {
+    let Some(deadline_ms) = snapshot.options.deadline_ms else {
+        return Ok(());
+    };
+    let waited = now.saturating_duration_since(arrived);
+    if waited.as_millis() < u128::from(deadline_ms) {
+        return Ok(());
+    }
+    Err(ServeError::DeadlineExceeded {
+        deadline_ms,
+        waited_ms: u64::try_from(waited.as_millis()).unwrap_or(u64::MAX),
+    })
+}
+
+fn decode_and_prepare<R: Request>(
     cfg: &ServeConfig,
     model: &ServedModel,
-    payload: &[u8],
-    codec: Codec,
+    request: &R,
 ) -> Result<(Snapshot, PreparedRequest), (String, ServeError)> {
-    let snapshot = decode(codec, payload, &cfg.limits).map_err(|e| (String::new(), e))?;
-    let checked = validate(&snapshot, &cfg.limits).and_then(|()| prepare(&snapshot, model, cfg));
+    let snapshot =
+        decode(request.codec(), &request.payload(), &cfg.limits).map_err(|e| (String::new(), e))?;
+    let checked = check_deadline(&snapshot, request.arrived(), Instant::now())
+        .and_then(|()| validate(&snapshot, &cfg.limits))
+        .and_then(|()| prepare(&snapshot, model, cfg));
     match checked {
         Ok(prepared) => Ok((snapshot, prepared)),
         Err(e) => Err((snapshot.request_id, e)),
@@ -211,7 +230,7 @@ fn run_batch<R: Request>(
     let mut ready = Vec::with_capacity(batch.len());
     for Job { request, .. } in batch {
         let queue_us = micros(dequeued.saturating_duration_since(request.arrived()));
-        let prepared = decode_and_prepare(cfg, model, &request.payload(), request.codec());
+        let prepared = decode_and_prepare(cfg, model, &request);
         match prepared {
             Ok((snapshot, prepared)) => ready.push(Ready {
                 request,
@@ -233,7 +252,7 @@ fn run_batch<R: Request>(
     drop(jobs);
     match result {
         Ok(predictions) if predictions.len() == ready.len() => {
-            stats.record_batch(ready.len(), inference_us);
+            stats.record_batch(model.name(), ready.len(), inference_us);
             let batch_size = u32::try_from(ready.len()).unwrap_or(u32::MAX);
             for (r, prediction) in ready.into_iter().zip(predictions) {
                 let timings = Timings {
@@ -259,7 +278,7 @@ fn run_batch<R: Request>(
                 let inference_us = micros(started.elapsed());
                 match one {
                     Ok(prediction) => {
-                        stats.record_batch(1, inference_us);
+                        stats.record_batch(model.name(), 1, inference_us);
                         let timings = Timings {
                             queue_us: r.queue_us,
                             inference_us,
@@ -372,6 +391,13 @@ mod tests {
 
     /// A JSON snapshot `id` of `agents` walkers, 8 points 0.4 s apart.
     fn scene(id: &str, agents: usize) -> Vec<u8> {
+        Codec::Json
+            .encode(&snapshot(id, agents))
+            .expect("a snapshot encodes")
+    }
+
+    /// The snapshot of [`scene`].
+    fn snapshot(id: &str, agents: usize) -> Snapshot {
         let agents = (0..agents)
             .map(|a| AgentTrack {
                 id: format!("p{a}"),
@@ -385,8 +411,7 @@ mod tests {
                     .collect(),
             })
             .collect();
-        let snapshot = Snapshot::new(id, 10.0, "map", agents);
-        Codec::Json.encode(&snapshot).expect("a snapshot encodes")
+        Snapshot::new(id, 10.0, "map", agents)
     }
 
     /// Runs one batch of `payloads` through `model`; the answers, in request order.
@@ -442,6 +467,42 @@ mod tests {
             "no request id before the snapshot decodes"
         );
         assert_eq!(answers[1].0, "ok");
+    }
+
+    #[test]
+    fn a_request_past_its_deadline_is_answered_without_a_forward() {
+        let cfg = cfg();
+        let counting = Arc::new(FlakyPredictor {
+            cv: cv(&cfg),
+            poison_agents: usize::MAX,
+            calls: AtomicUsize::new(0),
+        });
+        let model = ServedModel::new(counting.clone(), None, serde_json::Value::Null).expect("qtc");
+        let with_deadline = |id: &str, ms: u64| {
+            let mut s = snapshot(id, 2);
+            s.options.deadline_ms = Some(ms);
+            Codec::Json.encode(&s).expect("a snapshot encodes")
+        };
+        let answers = run(
+            &model,
+            vec![with_deadline("late", 0), with_deadline("on-time", 60_000)],
+        );
+        assert_eq!(
+            codes(&answers),
+            vec![Some(ErrorCode::DeadlineExceeded), None]
+        );
+        assert_eq!(answers[0].0, "late", "decoded: the id is echoed");
+        assert_eq!(
+            counting.calls.load(Ordering::SeqCst),
+            1,
+            "one forward, of the request on time"
+        );
+        let now = Instant::now();
+        let mut s = snapshot("x", 1);
+        assert!(check_deadline(&s, now, now).is_ok(), "no deadline");
+        s.options.deadline_ms = Some(5);
+        assert!(check_deadline(&s, now, now + std::time::Duration::from_millis(4)).is_ok());
+        assert!(check_deadline(&s, now, now + std::time::Duration::from_millis(5)).is_err());
     }
 
     #[test]

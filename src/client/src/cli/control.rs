@@ -4,7 +4,9 @@
 use std::io::{self, Write};
 
 use clap::Args;
-use neurosym_proto::{Codec, Health, HealthStatus, LatencySummary, ModelList, Stats};
+use neurosym_proto::{
+    Codec, Health, HealthStatus, LatencySummary, ModelList, OutcomeCounts, Stats, StatsWindow,
+};
 use serde::Serialize;
 
 use super::online::{ConnectArgs, OutputFormat};
@@ -95,7 +97,50 @@ fn summary(l: &LatencySummary) -> String {
     )
 }
 
-/// Writes replica stats, a few lines per replica.
+/// The `name count` pairs of the error outcomes that happened.
+fn errors(r: &OutcomeCounts) -> Vec<String> {
+    [
+        ("bad_request", r.bad_request),
+        ("unknown_model", r.unknown_model),
+        ("overloaded", r.overloaded),
+        ("internal", r.internal),
+        ("unsupported_version", r.unsupported_version),
+        ("payload_too_large", r.payload_too_large),
+        ("shutting_down", r.shutting_down),
+        ("deadline_exceeded", r.deadline_exceeded),
+    ]
+    .iter()
+    .filter(|(_, n)| *n > 0)
+    .map(|(code, n)| format!("{code} {n}"))
+    .collect()
+}
+
+/// Writes the last-minute figures of a replica, beside its since-start ones.
+fn write_window(w: &StatsWindow, mut out: impl Write) -> io::Result<()> {
+    let r = &w.requests;
+    let rate = if w.seconds > 0.0 {
+        r.total() as f64 / w.seconds
+    } else {
+        0.0
+    };
+    writeln!(
+        out,
+        "  last {:.0} s: {} requests ({rate:.1}/s), {} ok; {} batches",
+        w.seconds,
+        r.total(),
+        r.ok,
+        w.batches
+    )?;
+    let errors = errors(r);
+    if !errors.is_empty() {
+        writeln!(out, "    errors: {}", errors.join(", "))?;
+    }
+    writeln!(out, "    latency   {}", summary(&w.latency_us))?;
+    writeln!(out, "    queue     {}", summary(&w.queue_us))?;
+    writeln!(out, "    inference {}", summary(&w.inference_us))
+}
+
+/// Writes replica stats, a few lines per replica: since start, then the last minute.
 pub fn write_stats(replicas: &[Stats], mut out: impl Write) -> io::Result<()> {
     for s in replicas {
         let r = &s.requests;
@@ -121,26 +166,16 @@ pub fn write_stats(replicas: &[Stats], mut out: impl Write) -> io::Result<()> {
             s.batches,
             mean_batch
         )?;
-        let errors = [
-            ("bad_request", r.bad_request),
-            ("unknown_model", r.unknown_model),
-            ("overloaded", r.overloaded),
-            ("internal", r.internal),
-            ("unsupported_version", r.unsupported_version),
-            ("payload_too_large", r.payload_too_large),
-            ("shutting_down", r.shutting_down),
-        ];
-        let errors: Vec<String> = errors
-            .iter()
-            .filter(|(_, n)| *n > 0)
-            .map(|(code, n)| format!("{code} {n}"))
-            .collect();
+        let errors = errors(r);
         if !errors.is_empty() {
             writeln!(out, "  errors: {}", errors.join(", "))?;
         }
         writeln!(out, "  latency   {}", summary(&s.latency_us))?;
         writeln!(out, "  queue     {}", summary(&s.queue_us))?;
         writeln!(out, "  inference {}", summary(&s.inference_us))?;
+        if let Some(w) = &s.window {
+            write_window(w, &mut out)?;
+        }
     }
     Ok(())
 }
@@ -206,6 +241,48 @@ mod tests {
             queue_capacity: 8,
             workers: 1,
         }
+    }
+
+    #[test]
+    fn stats_show_the_last_minute_beside_since_start() -> io::Result<()> {
+        let window = StatsWindow {
+            seconds: 60.0,
+            requests: OutcomeCounts {
+                ok: 117,
+                deadline_exceeded: 3,
+                ..OutcomeCounts::default()
+            },
+            batches: 100,
+            ..StatsWindow::default()
+        };
+        let stats = Stats {
+            version: 1,
+            zid: "z".into(),
+            uptime_s: 600.0,
+            requests: OutcomeCounts {
+                ok: 1000,
+                ..OutcomeCounts::default()
+            },
+            queue_depth: 0,
+            queue_capacity: 8,
+            batches: 900,
+            batch_size_hist: vec![(1, 900)],
+            latency_us: LatencySummary::default(),
+            queue_us: LatencySummary::default(),
+            inference_us: LatencySummary::default(),
+            models: Vec::new(),
+            window: Some(window),
+        };
+        let mut out = Vec::new();
+        write_stats(&[stats], &mut out)?;
+        let text = String::from_utf8_lossy(&out);
+        assert!(text.contains("1000 requests, 1000 ok"), "{text}");
+        assert!(
+            text.contains("last 60 s: 120 requests (2.0/s), 117 ok; 100 batches"),
+            "{text}"
+        );
+        assert!(text.contains("    errors: deadline_exceeded 3"), "{text}");
+        Ok(())
     }
 
     #[test]

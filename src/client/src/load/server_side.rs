@@ -79,6 +79,7 @@ fn outcomes_between(b: &OutcomeCounts, a: &OutcomeCounts) -> OutcomeCounts {
         unsupported_version: a.unsupported_version.saturating_sub(b.unsupported_version),
         payload_too_large: a.payload_too_large.saturating_sub(b.payload_too_large),
         shutting_down: a.shutting_down.saturating_sub(b.shutting_down),
+        deadline_exceeded: a.deadline_exceeded.saturating_sub(b.deadline_exceeded),
     }
 }
 
@@ -91,6 +92,7 @@ fn add_outcomes(total: &mut OutcomeCounts, x: &OutcomeCounts) {
     total.unsupported_version += x.unsupported_version;
     total.payload_too_large += x.payload_too_large;
     total.shutting_down += x.shutting_down;
+    total.deadline_exceeded += x.deadline_exceeded;
 }
 
 fn hist_between(before: &[(u32, u64)], after: &[(u32, u64)]) -> Vec<(u32, u64)> {
@@ -132,6 +134,7 @@ impl ReplicaRun {
             queue_us: LatencySummary::default(),
             inference_us: LatencySummary::default(),
             models: Vec::new(),
+            window: None,
         };
         let b = before.unwrap_or(&zero);
         let batch_size_hist = hist_between(&b.batch_size_hist, &after.batch_size_hist);
@@ -237,6 +240,7 @@ mod tests {
             queue_us: queue,
             inference_us: summary(100.0, 1),
             models: Vec::new(),
+            window: None,
         }
     }
 
