@@ -104,16 +104,18 @@ pub enum ServeError {
         /// The queue's capacity.
         capacity: usize,
     },
-    /// The request's deadline (`options.deadline_ms` after its arrival) passed before a
-    /// worker could run it.
+    /// The request's deadline (`options.deadline_ms` after its arrival) will have passed
+    /// before a forward pass as long as the worker's previous one could end.
     #[error(
-        "the request's deadline of {deadline_ms} ms passed after {waited_ms} ms in the queue; it was not run"
+        "the request's deadline of {deadline_ms} ms passes before it can be served: it waited          {waited_ms} ms and a forward takes about {forward_ms} ms; it was not run"
     )]
     DeadlineExceeded {
         /// The request's `options.deadline_ms`.
         deadline_ms: u64,
         /// How long it had waited when a worker took it, ms.
         waited_ms: u64,
+        /// The worker's previous forward pass, ms (the time the request would still need).
+        forward_ms: u64,
     },
     /// The server is draining before exit.
     #[error("the server is shutting down and accepts no new requests; retry on another replica")]

@@ -5,8 +5,10 @@
 //! batch is the oldest queued request plus every queued request that resolves to the same model
 //! in that snapshot (up to `max_batch`). Each request is decoded, validated and prepared on the
 //! worker; the ones that fail get their error at once, and so does a request whose
-//! `options.deadline_ms` has passed since it arrived (`deadline_exceeded`, no forward), the
-//! rest share one `predict_batch`. If the
+//! `options.deadline_ms` (counted from its arrival) will have passed by the time a forward as
+//! long as this worker's previous one ends (`deadline_exceeded`, no forward: under overload a
+//! forward of a full batch takes long enough for requests to expire during it); the rest share
+//! one `predict_batch`. If the
 //! batch forward fails, each request is retried alone so one bad scene cannot fail the others.
 //!
 //! The worker knows no transport: a queued [`Job`] carries a [`Request`], which gives the bytes
@@ -19,7 +21,7 @@ use std::borrow::Cow;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Arc;
 use std::thread::JoinHandle;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use neurosym_nets::predictor::{PredictJob, Prediction};
 use neurosym_proto::{Codec, Forecast, Snapshot, Timings};
@@ -122,6 +124,8 @@ impl WorkerPool {
 }
 
 fn work<R: Request>(ctx: &WorkerContext<R>) {
+    // How long this worker's last forward took: the time a request still needs once taken.
+    let mut last_forward = Duration::ZERO;
     while let Some(first) = ctx.queue.pop() {
         let catalog = ctx.registry.snapshot();
         let model = catalog.resolve(&first.model).cloned();
@@ -140,7 +144,7 @@ fn work<R: Request>(ctx: &WorkerContext<R>) {
         }
         let dequeued = Instant::now();
         let outcome = catch_unwind(AssertUnwindSafe(|| match model {
-            Some(model) => run_batch(&ctx.cfg, &ctx.stats, &model, batch, dequeued),
+            Some(model) => run_batch(&ctx.cfg, &ctx.stats, &model, batch, dequeued, last_forward),
             None => {
                 for job in batch {
                     let err = ServeError::UnknownModel {
@@ -149,10 +153,13 @@ fn work<R: Request>(ctx: &WorkerContext<R>) {
                     };
                     job.request.answer("", Err(err));
                 }
+                None
             }
         }));
-        if outcome.is_err() {
-            error!("a batch panicked; its unanswered queries were answered `internal`");
+        match outcome {
+            Ok(Some(forward)) => last_forward = forward,
+            Ok(None) => {}
+            Err(_) => error!("a batch panicked; its unanswered queries were answered `internal`"),
         }
     }
 }
@@ -188,18 +195,26 @@ impl<R: Request> Ready<R> {
     }
 }
 
-/// `deadline_exceeded` when `snapshot`'s deadline, counted from `arrived`, is not after `now`.
-fn check_deadline(snapshot: &Snapshot, arrived: Instant, now: Instant) -> Result<(), ServeError> {
+/// `deadline_exceeded` when `snapshot`'s deadline, counted from `arrived`, is not after
+/// `now + forward` (the time its forward pass is expected to take).
+fn check_deadline(
+    snapshot: &Snapshot,
+    arrived: Instant,
+    now: Instant,
+    forward: Duration,
+) -> Result<(), ServeError> {
     let Some(deadline_ms) = snapshot.options.deadline_ms else {
         return Ok(());
     };
     let waited = now.saturating_duration_since(arrived);
-    if waited.as_millis() < u128::from(deadline_ms) {
+    if (waited + forward).as_millis() < u128::from(deadline_ms) {
         return Ok(());
     }
+    let ms = |d: Duration| u64::try_from(d.as_millis()).unwrap_or(u64::MAX);
     Err(ServeError::DeadlineExceeded {
         deadline_ms,
-        waited_ms: u64::try_from(waited.as_millis()).unwrap_or(u64::MAX),
+        waited_ms: ms(waited),
+        forward_ms: ms(forward),
     })
 }
 
@@ -207,10 +222,11 @@ fn decode_and_prepare<R: Request>(
     cfg: &ServeConfig,
     model: &ServedModel,
     request: &R,
+    forward: Duration,
 ) -> Result<(Snapshot, PreparedRequest), (String, ServeError)> {
     let snapshot =
         decode(request.codec(), &request.payload(), &cfg.limits).map_err(|e| (String::new(), e))?;
-    let checked = check_deadline(&snapshot, request.arrived(), Instant::now())
+    let checked = check_deadline(&snapshot, request.arrived(), Instant::now(), forward)
         .and_then(|()| validate(&snapshot, &cfg.limits))
         .and_then(|()| prepare(&snapshot, model, cfg));
     match checked {
@@ -226,11 +242,12 @@ fn run_batch<R: Request>(
     model: &ServedModel,
     batch: Vec<Job<R>>,
     dequeued: Instant,
-) {
+    expected_forward: Duration,
+) -> Option<Duration> {
     let mut ready = Vec::with_capacity(batch.len());
     for Job { request, .. } in batch {
         let queue_us = micros(dequeued.saturating_duration_since(request.arrived()));
-        let prepared = decode_and_prepare(cfg, model, &request);
+        let prepared = decode_and_prepare(cfg, model, &request, expected_forward);
         match prepared {
             Ok((snapshot, prepared)) => ready.push(Ready {
                 request,
@@ -242,13 +259,14 @@ fn run_batch<R: Request>(
         }
     }
     if ready.is_empty() {
-        return;
+        return None;
     }
     let spec = model.predictor.spec();
     let jobs: Vec<PredictJob<'_>> = ready.iter().map(|r| r.prepared.job()).collect();
     let started = Instant::now();
     let result = model.predictor.predict_batch(&jobs);
-    let inference_us = micros(started.elapsed());
+    let forward = started.elapsed();
+    let inference_us = micros(forward);
     drop(jobs);
     match result {
         Ok(predictions) if predictions.len() == ready.len() => {
@@ -300,6 +318,7 @@ fn run_batch<R: Request>(
             }
         }
     }
+    Some(forward)
 }
 
 #[cfg(test)]
@@ -430,7 +449,7 @@ mod tests {
                 model: "m".into(),
             })
             .collect();
-        run_batch(&cfg, &stats, model, batch, Instant::now());
+        run_batch(&cfg, &stats, model, batch, Instant::now(), Duration::ZERO);
         drop(tx);
         rx.iter().collect()
     }
@@ -497,12 +516,15 @@ mod tests {
             1,
             "one forward, of the request on time"
         );
-        let now = Instant::now();
+        let (now, ms) = (Instant::now(), Duration::from_millis);
         let mut s = snapshot("x", 1);
-        assert!(check_deadline(&s, now, now).is_ok(), "no deadline");
+        assert!(check_deadline(&s, now, now, ms(9)).is_ok(), "no deadline");
         s.options.deadline_ms = Some(5);
-        assert!(check_deadline(&s, now, now + std::time::Duration::from_millis(4)).is_ok());
-        assert!(check_deadline(&s, now, now + std::time::Duration::from_millis(5)).is_err());
+        assert!(check_deadline(&s, now, now + ms(4), Duration::ZERO).is_ok());
+        assert!(check_deadline(&s, now, now + ms(5), Duration::ZERO).is_err());
+        // A forward as long as the last one would end past the deadline: not run.
+        assert!(check_deadline(&s, now, now + ms(2), ms(3)).is_err());
+        assert!(check_deadline(&s, now, now + ms(2), ms(2)).is_ok());
     }
 
     #[test]
