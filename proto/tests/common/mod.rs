@@ -50,6 +50,7 @@ pub fn snapshot() -> Snapshot {
             seed: Some(7),
             agents: Some(vec!["ped-1".to_string(), "ped-2".to_string()]),
             include_interactions: true,
+            deadline_ms: Some(150),
         },
     }
 }
@@ -205,6 +206,7 @@ pub fn stats() -> Stats {
             unsupported_version: 1,
             payload_too_large: 2,
             shutting_down: 0,
+            deadline_exceeded: 4,
         },
         queue_depth: 3,
         queue_capacity: 256,
@@ -223,5 +225,17 @@ pub fn stats() -> Stats {
                 version: "1".to_string(),
             },
         ],
+        window: Some(StatsWindow {
+            seconds: 57.5,
+            requests: OutcomeCounts {
+                ok: 580,
+                deadline_exceeded: 1,
+                ..OutcomeCounts::default()
+            },
+            batches: 240,
+            latency_us: summary(2_000),
+            queue_us: summary(50),
+            inference_us: summary(1_500),
+        }),
     }
 }

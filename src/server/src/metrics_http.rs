@@ -58,9 +58,9 @@ pub(crate) async fn listen(
                     async move { Ok::<_, Infallible>(respond(stats.metrics(), &req)) }
                 });
                 let conn = http1::Builder::new().serve_connection(TokioIo::new(stream), service);
-                match tokio::time::timeout(CONNECTION_TIMEOUT, conn).await {
-                    Ok(Err(e)) => warn!(cause = %e, "a metrics connection failed"),
-                    Ok(Ok(())) | Err(_) => {}
+                // A connection that outlives its timeout is simply dropped.
+                if let Ok(Err(e)) = tokio::time::timeout(CONNECTION_TIMEOUT, conn).await {
+                    warn!(cause = %e, "a metrics connection failed");
                 }
             });
         }
