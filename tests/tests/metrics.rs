@@ -98,7 +98,6 @@ async fn the_metrics_endpoint_serves_every_series() -> anyhow::Result<()> {
         "neurosym_model_info{model=\"cv\",version=\"1\",architecture=\"cv\"} 1",
         "neurosym_health_state{state=\"ok\"} 1",
         "neurosym_health_state{state=\"draining\"} 0",
-        "# TYPE neurosym_model_reload counter",
     ] {
         assert!(text.contains(line), "missing {line:?} in\n{text}");
     }

@@ -176,7 +176,9 @@ mod tests {
         // At 65 s the window starts at 10 s: the request at 1 s is out, the one at 35 s in.
         let later = w.summary(at(65));
         assert_eq!(later.requests.ok, 1);
-        assert_eq!((later.batches, later.latency_us.max), (0, 300));
+        // Two significant digits: 300 µs is read back within 1 %.
+        assert_eq!(later.batches, 0);
+        assert!((297..=303).contains(&later.latency_us.max), "{:?}", later.latency_us);
         assert!((later.seconds - 55.0).abs() < 1e-9, "{}", later.seconds);
         // A slot reused for a later period starts empty.
         w.record_outcome(at(61), outcome_index(None));
