@@ -24,6 +24,19 @@ pub const STATS_ANY: &str = "neurosym/v1/stats/*";
 /// `neurosym/v1/alive/*`.
 pub const ALIVE_ANY: &str = "neurosym/v1/alive/*";
 
+/// The QTC labeller queryable: `neurosym/v1/qtc` (options as selector parameters, see
+/// [`QtcParams`](crate::QtcParams)).
+pub const QTC: &str = "neurosym/v1/qtc";
+
+/// Observation keys of all streams, for the server's subscriber: `neurosym/v1/observe/*`.
+pub const OBSERVE_ANY: &str = "neurosym/v1/observe/*";
+
+/// Forecast keys of all streams, for a client's subscriber: `neurosym/v1/forecast/*`.
+pub const FORECAST_ANY: &str = "neurosym/v1/forecast/*";
+
+const OBSERVE_PREFIX: &str = "neurosym/v1/observe/";
+const FORECAST_PREFIX: &str = "neurosym/v1/forecast/";
+const STREAM_ERROR_SUFFIX: &str = "/error";
 const PREDICT_PREFIX: &str = "neurosym/v1/predict/";
 const REPLICA_PREFIX: &str = "neurosym/v1/replica/";
 const STATS_PREFIX: &str = "neurosym/v1/stats/";
@@ -56,6 +69,37 @@ pub fn stats(zid: &str) -> String {
 /// The liveliness token of one replica: `neurosym/v1/alive/<zid>`.
 pub fn alive(zid: &str) -> String {
     format!("{ALIVE_PREFIX}{zid}")
+}
+
+/// Where a planner publishes the frames of stream `stream`: `neurosym/v1/observe/<stream>`.
+///
+/// The caller checks the name with [`valid_stream_name`] first.
+pub fn observe(stream: &str) -> String {
+    format!("{OBSERVE_PREFIX}{stream}")
+}
+
+/// Where the server publishes the forecasts of stream `stream`: `neurosym/v1/forecast/<stream>`.
+pub fn forecast(stream: &str) -> String {
+    format!("{FORECAST_PREFIX}{stream}")
+}
+
+/// Where the server publishes the errors of stream `stream` (an `ErrorReply` per refused
+/// frame or failed forecast): `neurosym/v1/forecast/<stream>/error`. A subscriber on
+/// `neurosym/v1/forecast/<stream>/**` gets both.
+pub fn stream_error(stream: &str) -> String {
+    format!("{FORECAST_PREFIX}{stream}{STREAM_ERROR_SUFFIX}")
+}
+
+/// The stream named by an observation key (`neurosym/v1/observe/<stream>`), if it is a plain
+/// name.
+pub fn stream_from_observe_key(key: &str) -> Option<&str> {
+    let stream = key.strip_prefix(OBSERVE_PREFIX)?;
+    valid_stream_name(stream).then_some(stream)
+}
+
+/// Whether `name` can be a stream name: one key chunk, as a model name.
+pub fn valid_stream_name(name: &str) -> bool {
+    valid_chunk(name)
 }
 
 /// The model named by a predict key, shared (`neurosym/v1/predict/<model>`) or per replica
@@ -123,9 +167,23 @@ mod tests {
             HEALTH.to_string(),
             STATS_ANY.to_string(),
             ALIVE_ANY.to_string(),
+            QTC.to_string(),
+            OBSERVE_ANY.to_string(),
+            FORECAST_ANY.to_string(),
+            observe("s"),
+            forecast("s"),
+            stream_error("s"),
         ] {
             assert!(key.starts_with(PREFIX), "{key}");
         }
         assert_eq!(replica_predict_any("z"), "neurosym/v1/replica/z/predict/*");
+    }
+
+    #[test]
+    fn stream_keys_round_trip() {
+        assert_eq!(stream_from_observe_key(&observe("robot-1")), Some("robot-1"));
+        assert_eq!(stream_from_observe_key(OBSERVE_ANY), None);
+        assert_eq!(stream_from_observe_key("neurosym/v1/observe/a/b"), None);
+        assert_eq!(stream_error("s"), "neurosym/v1/forecast/s/error");
     }
 }

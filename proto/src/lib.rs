@@ -17,7 +17,11 @@
 //! - [`snapshot`]: the request, [`Snapshot`], with tracks, static objects and options.
 //! - [`forecast`]: the reply, [`Forecast`], with samples, interactions, warnings, timings.
 //! - [`error_reply`]: [`ErrorReply`] and the [`ErrorCode`]s.
-//! - [`model_info`], [`health`], [`stats`]: the JSON-only control replies.
+//! - [`qtc_labels`]: the QTC labeller's reply, [`QtcLabels`], and its selector parameters
+//!   [`QtcParams`].
+//! - [`observation`]: [`Observation`], one frame of the streaming mode.
+//! - [`model_info`], [`health`], [`stats`]: the JSON-only control replies;
+//!   [`service_stats`]: the labeller's and the streams' counters inside [`Stats`].
 //! - [`codec`]: [`Codec`] (JSON, bincode), encoding strings, [`DecodeError`].
 //! - [`limits`]: [`DecodeLimits`], the memory guards applied while decoding.
 //! - [`keys`]: every key expression, with builders and parsers.
@@ -28,7 +32,7 @@
 //!
 //! | message | JSON | bincode |
 //! | --- | --- | --- |
-//! | [`Snapshot`], [`Forecast`], [`ErrorReply`] | yes | yes |
+//! | [`Snapshot`], [`Forecast`], [`ErrorReply`], [`QtcLabels`], [`Observation`] | yes | yes |
 //! | [`ModelList`], [`Health`], [`Stats`] | yes | no: control replies are JSON by design ([`ModelList`] holds free-form JSON) |
 //!
 //! bincode's serde mode cannot drive `deserialize_any`, so the bincode types use no
@@ -42,7 +46,10 @@ pub mod keys;
 pub mod limits;
 pub mod message;
 pub mod model_info;
+pub mod observation;
+pub mod qtc_labels;
 pub mod schema;
+pub mod service_stats;
 pub mod snapshot;
 pub mod stats;
 #[cfg(feature = "zenoh")]
@@ -58,6 +65,9 @@ pub use health::{Health, HealthStatus};
 pub use limits::{BINCODE_CLAIM_LIMIT, DEFAULT_MAX_PAYLOAD_BYTES, DecodeLimits};
 pub use message::{Message, PROTOCOL_VERSION};
 pub use model_info::{ModelInfo, ModelList, RejectedModel};
+pub use observation::{ObservedAgent, Observation};
+pub use qtc_labels::{ParamError, Q12, QtcCalculus, QtcLabels, QtcParams};
+pub use service_stats::{FrameCounts, QtcStats, StreamStats};
 pub use snapshot::{
     AgentKind, AgentTrack, Horizon, PredictOptions, Snapshot, StampedPoint, StaticObject,
 };

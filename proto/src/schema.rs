@@ -6,7 +6,9 @@
 
 use schemars::{JsonSchema, Schema, schema_for};
 
-use crate::{ErrorReply, Forecast, Health, Message, ModelList, Snapshot, Stats};
+use crate::{
+    ErrorReply, Forecast, Health, Message, ModelList, Observation, QtcLabels, Snapshot, Stats,
+};
 
 /// Every top-level message's schema, as `(file name, schema)`, for example
 /// `("snapshot.json", ..)`.
@@ -21,6 +23,8 @@ pub fn schemas() -> Vec<(String, Schema)> {
         one::<ModelList>(),
         one::<Health>(),
         one::<Stats>(),
+        one::<QtcLabels>(),
+        one::<Observation>(),
     ]
 }
 

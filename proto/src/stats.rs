@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::forecast::ModelRef;
 use crate::message::{default_version, impl_message};
+use crate::service_stats::{QtcStats, StreamStats};
 
 /// Counters and latencies of one replica since start. JSON-only.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
@@ -35,6 +36,12 @@ pub struct Stats {
     pub inference_us: LatencySummary,
     /// Models loaded now.
     pub models: Vec<ModelRef>,
+    /// The QTC labeller's queries (`neurosym/v1/qtc`); zero from servers without it.
+    #[serde(default)]
+    pub qtc: QtcStats,
+    /// The streaming mode (`neurosym/v1/observe/*`); zero from servers without it.
+    #[serde(default)]
+    pub streams: StreamStats,
 }
 
 impl_message!(Stats, "stats", bincode: false);

@@ -46,6 +46,21 @@ fn forecast_roundtrips_in_both_codecs() {
 }
 
 #[test]
+fn qtc_labels_and_observations_roundtrip_in_both_codecs() {
+    let mut labels = common::qtc_labels();
+    both(&labels);
+    labels.warnings.clear();
+    labels.interactions.pairs.clear();
+    both(&labels);
+    let mut frame = common::observation();
+    both(&frame);
+    frame.model = None;
+    frame.static_objects.clear();
+    frame.agents.clear();
+    both(&frame);
+}
+
+#[test]
 fn error_reply_roundtrips_in_both_codecs_for_every_code() {
     for code in ErrorCode::ALL {
         let mut reply = common::error_reply();

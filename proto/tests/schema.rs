@@ -43,7 +43,9 @@ fn schemas_describe_every_message() {
             "error_reply.json",
             "model_list.json",
             "health.json",
-            "stats.json"
+            "stats.json",
+            "qtc_labels.json",
+            "observation.json"
         ]
     );
     for (name, schema) in schemas() {
@@ -61,6 +63,8 @@ fn bincode_types_avoid_attributes_bincode_cannot_decode() {
         ("snapshot.rs", include_str!("../src/snapshot.rs")),
         ("forecast.rs", include_str!("../src/forecast.rs")),
         ("error_reply.rs", include_str!("../src/error_reply.rs")),
+        ("qtc_labels.rs", include_str!("../src/qtc_labels.rs")),
+        ("observation.rs", include_str!("../src/observation.rs")),
     ];
     for (file, source) in sources {
         for banned in [

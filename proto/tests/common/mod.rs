@@ -223,5 +223,104 @@ pub fn stats() -> Stats {
                 version: "1".to_string(),
             },
         ],
+        qtc: QtcStats {
+            requests: OutcomeCounts {
+                ok: 40,
+                bad_request: 2,
+                ..OutcomeCounts::default()
+            },
+            latency_us: summary(50),
+        },
+        streams: StreamStats {
+            streams: 2,
+            agents: 14,
+            memory_bytes: 40_960,
+            frames: FrameCounts {
+                received: 1_000,
+                accepted: 990,
+                rejected: 4,
+                dropped: 6,
+            },
+            forecasts: OutcomeCounts {
+                ok: 980,
+                bad_request: 3,
+                ..OutcomeCounts::default()
+            },
+            forecasts_dropped: 7,
+            agents_expired: 30,
+            streams_expired: 1,
+            latency_us: summary(4_000),
+        },
+    }
+}
+
+/// The QTC labels of a robot and a pedestrian passing it, 3 frames.
+pub fn qtc_labels() -> QtcLabels {
+    QtcLabels {
+        version: PROTOCOL_VERSION,
+        request_id: "label-1".to_string(),
+        stamp: 12.0,
+        frame_id: "map".to_string(),
+        time_step: 0.4,
+        frames: 3,
+        q12_rule: Q12::Projection,
+        interactions: Interactions {
+            calculus: "QTC_C".to_string(),
+            threshold: 0.0,
+            agent_ids: vec!["robot".to_string(), "p1".to_string()],
+            steps: 2,
+            pairs: vec![PairInteraction {
+                ego: "robot".to_string(),
+                other: "p1".to_string(),
+                states: vec!["--+-".to_string(), "-0+-".to_string()],
+                alpha: vec![0.0, 0.125, 0.25],
+            }],
+        },
+        warnings: vec![Warning {
+            code: warning_codes::UNKNOWN_AGENT.to_string(),
+            agent: Some("p9".to_string()),
+            message: "ids names `p9`, which is not in the snapshot".to_string(),
+        }],
+        timings: Timings {
+            queue_us: 12,
+            inference_us: 0,
+            total_us: 80,
+            batch_size: 1,
+        },
+    }
+}
+
+/// One frame of a stream: the robot and a pedestrian, with forecast options.
+pub fn observation() -> Observation {
+    Observation {
+        version: PROTOCOL_VERSION,
+        seq: 42,
+        stamp: 16.8,
+        frame_id: "map".to_string(),
+        agents: vec![
+            ObservedAgent {
+                id: "robot".to_string(),
+                kind: AgentKind::Robot,
+                x: 0.5,
+                y: -1.25,
+            },
+            ObservedAgent {
+                id: "p1".to_string(),
+                kind: AgentKind::Pedestrian,
+                x: 3.0,
+                y: 2.0,
+            },
+        ],
+        static_objects: vec![StaticObject {
+            id: "door".to_string(),
+            x: 5.0,
+            y: 0.0,
+        }],
+        model: Some("zara1".to_string()),
+        options: PredictOptions {
+            samples: Some(5),
+            seed: Some(7),
+            ..PredictOptions::default()
+        },
     }
 }

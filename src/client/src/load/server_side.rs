@@ -132,6 +132,8 @@ impl ReplicaRun {
             queue_us: LatencySummary::default(),
             inference_us: LatencySummary::default(),
             models: Vec::new(),
+            qtc: Default::default(),
+            streams: Default::default(),
         };
         let b = before.unwrap_or(&zero);
         let batch_size_hist = hist_between(&b.batch_size_hist, &after.batch_size_hist);
@@ -237,6 +239,8 @@ mod tests {
             queue_us: queue,
             inference_us: summary(100.0, 1),
             models: Vec::new(),
+            qtc: Default::default(),
+            streams: Default::default(),
         }
     }
 
