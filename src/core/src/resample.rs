@@ -115,6 +115,10 @@ fn interpolate(h: &[StampedPoint], t: f64) -> Point {
     if i >= h.len() {
         return h[h.len() - 1].point();
     }
+    if h[i].t == t {
+        // On an observation: its own point, not `a + 1.0 * (b - a)` (which may be 1 ULP off).
+        return h[i].point();
+    }
     let (a, b) = (h[i - 1], h[i]);
     let w = (t - a.t) / (b.t - a.t);
     [a.x + w * (b.x - a.x), a.y + w * (b.y - a.y)]
@@ -217,6 +221,19 @@ mod tests {
                 ..ResampleReport::default()
             }
         );
+        Ok(())
+    }
+
+    #[test]
+    fn points_on_the_grid_pass_through_bit_for_bit() -> Result<(), HistoryError> {
+        // Grid times as the resampler computes them, positions whose differences round.
+        let (end, dt) = (13.6, 0.4);
+        let h: Vec<_> = (0..8)
+            .map(|i| sp(end - (7 - i) as f64 * dt, 0.1 + 0.7 * i as f64, 0.3 * i as f64))
+            .collect();
+        let (pts, _) = resample(&h, end, dt, 8, &ResamplePolicy::default())?;
+        let want: Vec<Point> = h.iter().map(StampedPoint::point).collect();
+        assert_eq!(pts, want);
         Ok(())
     }
 
