@@ -226,10 +226,11 @@ mod tests {
 
     #[test]
     fn points_on_the_grid_pass_through_bit_for_bit() -> Result<(), HistoryError> {
-        // Grid times as the resampler computes them, positions whose differences round.
+        // Grid times as the resampler computes them; positions where `a + (b - a) != b`.
         let (end, dt) = (13.6, 0.4);
+        let xs = [13.4487205051, 1e-3, 0.1, 1e-5, 7.77777777, 1e-7, 3.3, 1e-9];
         let h: Vec<_> = (0..8)
-            .map(|i| sp(end - (7 - i) as f64 * dt, 0.1 + 0.7 * i as f64, 0.3 * i as f64))
+            .map(|i| sp(end - (7 - i) as f64 * dt, xs[i], xs[7 - i]))
             .collect();
         let (pts, _) = resample(&h, end, dt, 8, &ResamplePolicy::default())?;
         let want: Vec<Point> = h.iter().map(StampedPoint::point).collect();
