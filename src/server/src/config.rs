@@ -12,6 +12,8 @@ use neurosym_core::resample::{ResamplePolicy, ShortHistory};
 use neurosym_nets::fast::InferenceBackend;
 use serde::{Deserialize, Serialize};
 
+use crate::stream::StreamConfig;
+
 /// The service configuration. Every field has a default, so an empty TOML file is valid.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -50,6 +52,8 @@ pub struct ServeConfig {
     /// `127.0.0.1:7449`; none by default (a fixed port would collide between replicas sharing a
     /// network namespace).
     pub probe_listen: Option<SocketAddr>,
+    /// The streaming mode (`[stream]`).
+    pub stream: StreamConfig,
 }
 
 impl Default for ServeConfig {
@@ -69,6 +73,7 @@ impl Default for ServeConfig {
             resample: ResampleConfig::default(),
             cv: CvConfig::default(),
             probe_listen: None,
+            stream: StreamConfig::default(),
         }
     }
 }
@@ -350,7 +355,7 @@ impl ServeConfig {
             self.cv.speed_std,
             "must be a finite number >= 0",
         )?;
-        Ok(())
+        self.stream.validate()
     }
 }
 

@@ -23,6 +23,10 @@
 //! - `prepare`: snapshot → model input (decode, validate, resample, warnings).
 //! - `forecast`: model output → [`Forecast`](neurosym_proto::Forecast).
 //! - `interaction`: the pairwise QTC block of `include_interactions`.
+//! - `qtc`: `QtcService`, the labeller as a service (`neurosym/v1/qtc`): its queryable, queue
+//!   and thread.
+//! - `stream`: `StreamService`, the streaming mode (`neurosym/v1/observe/*` in,
+//!   `neurosym/v1/forecast/<stream>` out): inbox, per-stream histories, stream workers.
 //! - `reply`: `Responder`, a zenoh query as a worker request (exactly one reply per query), and
 //!   the one mapping from `ServeError` to an `ErrorReply`.
 //! - `error`: `ServeError`, every failure as a typed variant.
@@ -47,6 +51,7 @@ mod forecast;
 mod interaction;
 mod prepare;
 mod probe;
+mod qtc;
 mod queue;
 mod registry;
 mod reply;
@@ -54,6 +59,7 @@ mod serve_args;
 mod service;
 mod shutdown;
 mod stats;
+mod stream;
 mod watcher;
 mod worker;
 
@@ -63,3 +69,4 @@ pub use probe::probe;
 pub use serve_args::ServeArgs;
 pub use service::run;
 pub use shutdown::shutdown_signal;
+pub use stream::StreamConfig;

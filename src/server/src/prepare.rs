@@ -9,7 +9,7 @@ use std::collections::HashSet;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use neurosym_core::resample::{ShortHistory, resample, validate_history};
-use neurosym_core::track::StampedPoint;
+use neurosym_core::track::{Point, StampedPoint};
 use neurosym_nets::predictor::{ModelSpec, PredictJob, PredictOptions, PreparedScene, check_job};
 use neurosym_proto::{
     Codec, DecodeLimits, Horizon, Interactions, Snapshot, Warning, warning_codes,
@@ -268,6 +268,45 @@ pub fn draw_seed() -> u64 {
     z ^ (z >> 31)
 }
 
+/// Every agent's history resampled to `frames` points `time_step` apart ending at the stamp,
+/// time-major (`positions[t * agents + a]`); a `short_history` warning per agent extended.
+pub fn resample_window(
+    s: &Snapshot,
+    time_step: f64,
+    frames: usize,
+    cfg: &ServeConfig,
+    warnings: &mut Vec<Warning>,
+) -> Result<Vec<Point>, ServeError> {
+    let p = s.agents.len();
+    let policy = cfg.resample.policy();
+    let mut positions = vec![[0.0; 2]; frames * p];
+    for (a, agent) in s.agents.iter().enumerate() {
+        let (points, report) = resample(
+            &core_history(&agent.history),
+            s.stamp,
+            time_step,
+            frames,
+            &policy,
+        )
+        .map_err(|source| ServeError::History {
+            agent: agent.id.clone(),
+            source,
+        })?;
+        for (t, point) in points.into_iter().enumerate() {
+            positions[t * p + a] = point;
+        }
+        if report.is_short() {
+            warnings.push(short_history_warning(
+                &agent.id,
+                &report,
+                frames,
+                policy.short_history,
+            ));
+        }
+    }
+    Ok(positions)
+}
+
 /// Prepares a validated snapshot for `model`.
 pub fn prepare(
     s: &Snapshot,
@@ -303,32 +342,7 @@ pub fn prepare(
         }
     };
 
-    let policy = cfg.resample.policy();
-    let mut positions = vec![[0.0; 2]; obs_len * p];
-    for (a, agent) in s.agents.iter().enumerate() {
-        let (points, report) = resample(
-            &core_history(&agent.history),
-            s.stamp,
-            spec.time_step,
-            obs_len,
-            &policy,
-        )
-        .map_err(|source| ServeError::History {
-            agent: agent.id.clone(),
-            source,
-        })?;
-        for (t, point) in points.into_iter().enumerate() {
-            positions[t * p + a] = point;
-        }
-        if report.is_short() {
-            warnings.push(short_history_warning(
-                &agent.id,
-                &report,
-                obs_len,
-                policy.short_history,
-            ));
-        }
-    }
+    let positions = resample_window(s, spec.time_step, obs_len, cfg, &mut warnings)?;
     let static_objects = if spec.uses_static_objects {
         s.static_objects.iter().map(|o| [o.x, o.y]).collect()
     } else {

@@ -11,6 +11,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use neurosym_proto::{Codec, ErrorCode, ErrorReply, Forecast};
+use serde::Serialize;
 use tracing::{debug, warn};
 use zenoh::Wait;
 use zenoh::query::Query;
@@ -103,6 +104,39 @@ impl Responder {
                 self.stats.record_outcome(None);
                 self.stats
                     .record_request(total_us, forecast.timings.queue_us);
+            }
+            Err(e) => {
+                self.query = Some(query);
+                self.send_error(&ServeError::Encode(e));
+            }
+        }
+    }
+
+    /// Replies with a body that is not a forecast (the QTC labels), built by `body` from the
+    /// microseconds since arrival; counted `ok` with its latency and `queue_us`.
+    pub fn send_body<T: Serialize>(
+        mut self,
+        request_id: &str,
+        queue_us: u64,
+        body: impl FnOnce(u64) -> T,
+    ) {
+        request_id.clone_into(&mut self.request_id);
+        let Some(query) = self.query.take() else {
+            return;
+        };
+        let total_us = micros(self.arrived.elapsed());
+        match self.codec.encode(&body(total_us)) {
+            Ok(bytes) => {
+                let key = query.key_expr().clone();
+                if let Err(e) = query
+                    .reply(key, bytes)
+                    .encoding(self.codec.encoding())
+                    .wait()
+                {
+                    warn!(cause = %e, request_id, "sending a reply failed");
+                }
+                self.stats.record_outcome(None);
+                self.stats.record_request(total_us, queue_us);
             }
             Err(e) => {
                 self.query = Some(query);

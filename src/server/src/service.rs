@@ -14,6 +14,8 @@
 //!   the same models folder, and clients reach one particular replica through its replica key.
 //! - `neurosym/v1/models` and `neurosym/v1/health`: not `complete`, so every replica answers.
 //! - `neurosym/v1/stats/<zid>`: `complete` (only this replica has it).
+//! - `neurosym/v1/qtc` (`complete`) and the `neurosym/v1/observe/*` subscriber: declared by
+//!   [`QtcService`] and [`StreamService`], which keep their own queues and threads.
 //!
 //! The predict callback runs on a zenoh thread and only does constant-time checks (draining,
 //! payload size, model name, queue room) before queueing; decoding and everything else happens
@@ -36,11 +38,13 @@ use zenoh::query::{Query, Queryable};
 
 use crate::config::ServeConfig;
 use crate::error::ServeError;
+use crate::qtc::QtcService;
 use crate::queue::{BatchQueue, PushError};
 use crate::registry::ModelRegistry;
 use crate::reply::Responder;
 use crate::shutdown::Shutdown;
 use crate::stats::ServerStats;
+use crate::stream::StreamService;
 use crate::watcher::Watcher;
 use crate::worker::{Job, WorkerContext, WorkerPool};
 
@@ -76,6 +80,10 @@ struct Service {
     ctx: Arc<WorkerContext<Responder>>,
     zid: String,
     draining: AtomicBool,
+    /// The QTC labeller (`neurosym/v1/qtc`).
+    qtc: QtcService,
+    /// The streaming mode (`neurosym/v1/observe/*`).
+    streams: StreamService,
 }
 
 async fn serve(
@@ -100,6 +108,8 @@ async fn serve(
     .await
     .context("the first scan of the models folder panicked")?;
     let queue = Arc::new(BatchQueue::new(cfg.queue_capacity.get()));
+    let qtc = QtcService::start(session, cfg.clone(), registry.clone()).await?;
+    let streams = StreamService::start(session, cfg.clone(), registry.clone()).await?;
     let ctx = Arc::new(WorkerContext {
         cfg: cfg.clone(),
         queue,
@@ -111,6 +121,8 @@ async fn serve(
         ctx: ctx.clone(),
         zid: zid.clone(),
         draining: AtomicBool::new(false),
+        qtc,
+        streams,
     });
 
     let declared = match declare(session, &service).await {
@@ -171,9 +183,12 @@ async fn serve(
     }
     service.draining.store(true, Ordering::SeqCst);
     ctx.queue.close();
+    service.qtc.drain();
     tokio::task::spawn_blocking(move || workers.join())
         .await
         .context("joining the workers panicked")?;
+    service.streams.stop().await;
+    service.qtc.stop().await;
     drop(notify_shutdown);
     drop(tasks_done_tx);
     let _ = tasks_done.recv().await;
@@ -255,7 +270,7 @@ async fn declare(session: &zenoh::Session, service: &Arc<Service>) -> anyhow::Re
 }
 
 /// The codec of a request: its encoding, else a look at the first payload byte.
-fn request_codec(query: &Query) -> Codec {
+pub(crate) fn request_codec(query: &Query) -> Codec {
     let encoding = query.encoding().map(|e| e.to_string()).unwrap_or_default();
     let first = query.payload().and_then(|p| {
         p.slices()
@@ -355,12 +370,14 @@ impl Service {
 
     fn on_stats(&self, query: Query) {
         let ctx = &self.ctx;
-        let reply = ctx.stats.reply(
+        let mut reply = ctx.stats.reply(
             &self.zid,
             ctx.queue.len(),
             ctx.queue.capacity(),
             ctx.registry.snapshot().model_refs(),
         );
+        reply.stats.qtc = self.qtc.stats();
+        reply.stats.streams = self.streams.stats();
         reply_json(&query, &keys::stats(&self.zid), &reply);
     }
 }

@@ -155,6 +155,11 @@ impl ServerStats {
         }
     }
 
+    /// The end-to-end latencies recorded so far ([`ServerStats::record_request`]).
+    pub fn latency(&self) -> LatencySummary {
+        LatencySummary::from(&*lock(&self.latency))
+    }
+
     /// Reload counters so far.
     pub fn reloads(&self) -> ReloadCounts {
         let get = |i: usize| self.reloads[i].load(Ordering::Relaxed);
@@ -190,6 +195,8 @@ impl ServerStats {
             queue_us: LatencySummary::from(&*lock(&self.queue)),
             inference_us: LatencySummary::from(&*lock(&self.inference)),
             models,
+            qtc: Default::default(),
+            streams: Default::default(),
         };
         StatsReply {
             stats,

@@ -1,0 +1,214 @@
+//! The streaming mode: planners publish frames ([`Observation`]: current positions only) on
+//! `neurosym/v1/observe/<stream>`; the server keeps each stream's history and publishes a
+//! [`Forecast`] on `neurosym/v1/forecast/<stream>` per frame (or per `forecast_interval_s`),
+//! with the model and options the frame asks for; refused frames and failed forecasts are
+//! published as an `ErrorReply` on `neurosym/v1/forecast/<stream>/error`.
+//!
+//! # Threads and backpressure
+//!
+//! - The subscriber callback (a zenoh thread) only pushes the raw frame into the [`Inbox`]; when
+//!   the inbox is full the oldest waiting frame is dropped (`frames.dropped`).
+//! - One stream thread ([`ingest`]) decodes frames in order and owns the [`table`] of
+//!   histories; a due forecast goes to the [`Mailbox`], which holds at most one per stream: a
+//!   newer one replaces a waiting one (`forecasts_dropped`).
+//! - `stream.workers` threads ([`forecaster`]) run the forecasts with predict's own prepare,
+//!   forward and forecast, and publish them.
+//!
+//! Nothing queues without bound: the inbox is bounded, the mailbox holds one entry per stream
+//! and streams are bounded by `stream.max_streams`.
+//!
+//! # Restarts
+//!
+//! Histories live in memory only. A restarted server starts every stream with a clean
+//! history: the same key keeps working (zenoh's subscriber matches it again), the first
+//! forecasts warn `short_history` until the stream has a window of frames again.
+//!
+//! [`Observation`]: neurosym_proto::Observation
+//! [`Forecast`]: neurosym_proto::Forecast
+
+mod config;
+mod counters;
+mod error;
+mod forecaster;
+mod inbox;
+mod ingest;
+mod mailbox;
+mod outbox;
+mod table;
+
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
+use std::thread::JoinHandle;
+use std::time::Instant;
+
+use anyhow::{Context, anyhow};
+use neurosym_proto::{Codec, StreamStats, keys};
+use tracing::{error, warn};
+use zenoh::pubsub::Subscriber;
+use zenoh::sample::Sample;
+
+pub use config::StreamConfig;
+
+use crate::config::ServeConfig;
+use crate::registry::ModelRegistry;
+use counters::{StreamCounters, add};
+use forecaster::{Forecaster, Pending};
+use inbox::Inbox;
+use ingest::{Ingest, RawFrame};
+use mailbox::Mailbox;
+use outbox::Outbox;
+
+/// The running streaming mode: its subscriber and threads.
+pub struct StreamService {
+    inbox: Arc<Inbox<RawFrame>>,
+    counters: Arc<StreamCounters>,
+    threads: Mutex<Vec<JoinHandle<()>>>,
+    subscriber: Mutex<Option<Subscriber<()>>>,
+}
+
+impl std::fmt::Debug for StreamService {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("StreamService")
+            .field("threads", &lock(&self.threads).len())
+            .finish_non_exhaustive()
+    }
+}
+
+impl StreamService {
+    /// Starts the threads and subscribes to `neurosym/v1/observe/*` (nothing when
+    /// `stream.enabled` is off: the counters stay zero).
+    pub async fn start(
+        session: &zenoh::Session,
+        cfg: Arc<ServeConfig>,
+        registry: Arc<ModelRegistry>,
+    ) -> anyhow::Result<Self> {
+        let counters = Arc::new(StreamCounters::default());
+        let inbox = Arc::new(Inbox::new(cfg.stream.inbox_capacity.get()));
+        let service = Self {
+            inbox: inbox.clone(),
+            counters: counters.clone(),
+            threads: Mutex::new(Vec::new()),
+            subscriber: Mutex::new(None),
+        };
+        if !cfg.stream.enabled {
+            return Ok(service);
+        }
+        let mailbox = Arc::new(Mailbox::<Pending>::new());
+        let outbox = Outbox::new(session.clone(), counters.clone());
+        for i in 0..cfg.stream.workers.get() {
+            let (c, r, m, o) = (
+                cfg.clone(),
+                registry.clone(),
+                mailbox.clone(),
+                outbox.clone(),
+            );
+            let thread = std::thread::Builder::new()
+                .name(format!("neurosym-stream-worker-{i}"))
+                .spawn(move || {
+                    Forecaster {
+                        cfg: &c,
+                        registry: &r,
+                        mailbox: &m,
+                        outbox: &o,
+                    }
+                    .work()
+                });
+            match thread {
+                Ok(thread) => lock(&service.threads).push(thread),
+                Err(e) => {
+                    mailbox.close();
+                    return Err(e).context("cannot start a stream worker");
+                }
+            }
+        }
+        let ingest = {
+            let (inbox, counters) = (inbox.clone(), counters.clone());
+            let mailbox = mailbox.clone();
+            std::thread::Builder::new()
+                .name("neurosym-stream".into())
+                .spawn(move || {
+                    Ingest {
+                        cfg: &cfg,
+                        inbox: &inbox,
+                        mailbox: &mailbox,
+                        outbox: &outbox,
+                        counters: &counters,
+                    }
+                    .run()
+                })
+        };
+        match ingest {
+            Ok(thread) => lock(&service.threads).push(thread),
+            Err(e) => {
+                mailbox.close();
+                return Err(e).context("cannot start the stream thread");
+            }
+        }
+        let subscriber = session
+            .declare_subscriber(keys::OBSERVE_ANY)
+            .callback(move |sample| on_frame(&inbox, &counters, sample))
+            .await
+            .map_err(|e| anyhow!("cannot subscribe to {}: {e}", keys::OBSERVE_ANY))?;
+        *lock(&service.subscriber) = Some(subscriber);
+        Ok(service)
+    }
+
+    /// Counters for the stats reply.
+    pub fn stats(&self) -> StreamStats {
+        self.counters.summary()
+    }
+
+    /// Unsubscribes, lets the threads finish what was received, and waits for them.
+    pub async fn stop(&self) {
+        let subscriber = lock(&self.subscriber).take();
+        if let Some(subscriber) = subscriber
+            && let Err(e) = subscriber.undeclare().await
+        {
+            warn!(cause = %e, "unsubscribing from {} failed", keys::OBSERVE_ANY);
+        }
+        self.inbox.close();
+        let threads = std::mem::take(&mut *lock(&self.threads));
+        let joined =
+            tokio::task::spawn_blocking(move || threads.into_iter().all(|t| t.join().is_ok()))
+                .await;
+        if !matches!(joined, Ok(true)) {
+            error!("a stream thread panicked");
+        }
+    }
+}
+
+impl Drop for StreamService {
+    /// A service dropped without `stop` (a failed start) still lets its threads exit.
+    fn drop(&mut self) {
+        self.inbox.close();
+    }
+}
+
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+/// The subscriber callback: count, and queue the raw frame (dropping the oldest when full).
+fn on_frame(inbox: &Inbox<RawFrame>, counters: &StreamCounters, sample: Sample) {
+    add(&counters.received, 1);
+    let Some(stream) = keys::stream_from_observe_key(sample.key_expr().as_str()) else {
+        // A key the wildcard matched that is no plain name: there is no stream to answer on.
+        add(&counters.rejected, 1);
+        return;
+    };
+    let payload = sample.payload().clone();
+    let first = payload
+        .slices()
+        .flat_map(|s| s.iter())
+        .copied()
+        .find(|b| !matches!(b, b' ' | b'\t' | b'\n' | b'\r'));
+    let codec = Codec::detect(&sample.encoding().to_string(), first.as_slice());
+    let frame = RawFrame {
+        stream: stream.to_string(),
+        payload,
+        codec,
+        arrived: Instant::now(),
+    };
+    if inbox.push(frame).is_some() {
+        add(&counters.dropped, 1);
+    }
+}
