@@ -181,7 +181,10 @@ mod tests {
 
     #[test]
     fn stream_keys_round_trip() {
-        assert_eq!(stream_from_observe_key(&observe("robot-1")), Some("robot-1"));
+        assert_eq!(
+            stream_from_observe_key(&observe("robot-1")),
+            Some("robot-1")
+        );
         assert_eq!(stream_from_observe_key(OBSERVE_ANY), None);
         assert_eq!(stream_from_observe_key("neurosym/v1/observe/a/b"), None);
         assert_eq!(stream_error("s"), "neurosym/v1/forecast/s/error");

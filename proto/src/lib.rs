@@ -65,7 +65,7 @@ pub use health::{Health, HealthStatus};
 pub use limits::{BINCODE_CLAIM_LIMIT, DEFAULT_MAX_PAYLOAD_BYTES, DecodeLimits};
 pub use message::{Message, PROTOCOL_VERSION};
 pub use model_info::{ModelInfo, ModelList, RejectedModel};
-pub use observation::{ObservedAgent, Observation};
+pub use observation::{Observation, ObservedAgent};
 pub use qtc_labels::{ParamError, Q12, QtcCalculus, QtcLabels, QtcParams};
 pub use service_stats::{FrameCounts, QtcStats, StreamStats};
 pub use snapshot::{
