@@ -20,7 +20,8 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use neurosym_proto::{
-    Codec, DecodeLimits, ErrorReply, Forecast, Health, Message, ModelList, Snapshot, Stats, keys,
+    Codec, DecodeLimits, ErrorReply, Forecast, Health, Message, ModelList, QtcLabels, QtcParams,
+    Snapshot, Stats, keys,
 };
 use tracing::{debug, instrument};
 use zenoh::bytes::{Encoding, ZBytes};
@@ -30,6 +31,7 @@ use zenoh::query::{ConsolidationMode, QueryTarget, Reply, ReplyError};
 use crate::discovery::Discovery;
 use crate::error::{ClientError, Result};
 use crate::options::ClientOptions;
+use crate::stream::StreamHandle;
 
 /// Extra wait past the query timeout before the client gives up on zenoh's own timeout reply.
 const TIMEOUT_GRACE: Duration = Duration::from_millis(200);
@@ -225,6 +227,42 @@ impl Client {
         let payload = ZBytes::from(self.inner.opts.codec.encode(snapshot)?);
         self.attempt(target, model, &payload, self.inner.opts.timeout)
             .await
+    }
+
+    /// The pairwise QTC states and alpha weights of `snapshot` (`neurosym/v1/qtc`), with the
+    /// labelling options of `params` (defaults: the server's default model's settings). One
+    /// attempt on any replica, without retry.
+    pub async fn label(&self, snapshot: &Snapshot, params: &QtcParams) -> Result<QtcLabels> {
+        let codec = self.inner.opts.codec;
+        let payload = ZBytes::from(codec.encode(snapshot)?);
+        let parameters = params.to_parameters();
+        let selector = if parameters.is_empty() {
+            keys::QTC.to_string()
+        } else {
+            format!("{}?{parameters}", keys::QTC)
+        };
+        let timeout = self.inner.opts.timeout;
+        let replies = self
+            .query(
+                &selector,
+                Some((payload, codec)),
+                QueryTarget::BestMatching,
+                timeout,
+            )
+            .await?;
+        let reply = self.first_reply(keys::QTC, &replies, timeout).await?;
+        self.decode_reply::<QtcLabels>(keys::QTC, reply, codec)
+    }
+
+    /// Opens stream `name` of the streaming mode over this client's session, in its codec.
+    pub async fn open_stream(&self, name: &str) -> Result<StreamHandle> {
+        StreamHandle::open(
+            &self.inner.session,
+            name,
+            self.inner.opts.codec,
+            self.inner.limits,
+        )
+        .await
     }
 
     /// The models served (`neurosym/v1/models`): the first replica's answer (replicas are

@@ -71,6 +71,12 @@ pub enum ClientError {
         /// The name given.
         name: String,
     },
+    /// The stream name is not a single key chunk (as a model name).
+    #[error("invalid stream name {name:?}: a stream name is one key chunk without / * $ ? #")]
+    InvalidStream {
+        /// The name given.
+        name: String,
+    },
     /// A zenoh call failed (opening the session, declaring, sending a query).
     #[error("zenoh: {context}: {reason}")]
     Zenoh {
@@ -106,7 +112,7 @@ impl ClientError {
 
     /// A short, stable label of the outcome, for counting: the server's error code
     /// (`"overloaded"`, ...), `"timeout"`, `"lost"` (no reply at all), `"decode"`,
-    /// `"foreign"`, `"encode"`, `"invalid_model"` or `"zenoh"`.
+    /// `"foreign"`, `"encode"`, `"invalid_model"`, `"invalid_stream"` or `"zenoh"`.
     pub fn label(&self) -> &'static str {
         match self {
             ClientError::Server { code, .. } => code.as_str(),
@@ -116,6 +122,7 @@ impl ClientError {
             ClientError::Foreign { .. } => "foreign",
             ClientError::Encode(_) => "encode",
             ClientError::InvalidModel { .. } => "invalid_model",
+            ClientError::InvalidStream { .. } => "invalid_stream",
             ClientError::Zenoh { .. } => "zenoh",
         }
     }

@@ -11,8 +11,10 @@
 //! ```
 //!
 //! # Layout
-//! - [`client`]: [`Client`]: predict (spread over replicas, one retry elsewhere), models,
-//!   health, stats.
+//! - [`client`]: [`Client`]: predict (spread over replicas, one retry elsewhere), label
+//!   (`neurosym/v1/qtc`), models, health, stats.
+//! - [`stream`]: [`StreamHandle`], one stream of the streaming mode: publish frames, receive
+//!   forecasts and errors.
 //! - [`discovery`]: [`Discovery`], the live replica set from liveliness tokens, and
 //!   [`ReplicaSet`], its round-robin rotation.
 //! - [`options`]: [`ClientOptions`]: codec, timeout, retries.
@@ -20,7 +22,7 @@
 //! - [`zenoh_args`]: [`ZenohArgs`], zenoh's example flags, into a `zenoh::Config` (defined once, in
 //!   `neurosym-proto` behind its `zenoh` feature, and re-exported here).
 //! - [`cli`]: subcommands of the `neurosym` binary; `qtc` and `cnd` work offline, `predict`,
-//!   `models`, `health` and `stats` talk to a server.
+//!   `label`, `stream`, `models`, `health` and `stats` talk to a server.
 //! - [`load`]: `neurosym load`, the load tester (open and closed loop, HDR latency report).
 
 pub mod cli;
@@ -29,10 +31,12 @@ pub mod discovery;
 pub mod error;
 pub mod load;
 pub mod options;
+pub mod stream;
 pub use neurosym_proto::zenoh_args;
 
 pub use client::{Client, Target};
 pub use discovery::{Discovery, ReplicaSet};
 pub use error::{ClientError, Result};
 pub use options::{ClientOptions, DEFAULT_MAX_REPLY_BYTES, DEFAULT_TIMEOUT};
+pub use stream::{StreamEvent, StreamHandle};
 pub use zenoh_args::{ZenohArgs, ZenohConfigError, ZenohMode};

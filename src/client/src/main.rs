@@ -26,6 +26,10 @@ enum Command {
     Cnd(cli::cnd::CndArgs),
     /// Forecast a scene file (a JSON Snapshot) with a running server.
     Predict(cli::predict::PredictArgs),
+    /// Label a scene file (a JSON Snapshot) with QTC states by a running server.
+    Label(cli::label::LabelArgs),
+    /// Replay an ETH/UCY track file through the streaming mode, printing the forecasts.
+    Stream(Box<cli::stream::StreamArgs>),
     /// List the models the servers serve.
     Models(cli::control::ControlArgs),
     /// Show the health of every server replica; exits 1 unless at least one answers and every
@@ -81,6 +85,8 @@ fn run_online(command: &Command, out: impl io::Write) -> anyhow::Result<u8> {
     runtime.block_on(async {
         match command {
             Command::Predict(args) => cli::predict::run(args, out).await,
+            Command::Label(args) => cli::label::run(args, out).await,
+            Command::Stream(args) => cli::stream::run(args, out).await,
             Command::Models(args) => cli::control::models(args, out).await,
             Command::Health(args) => cli::control::health(args, out).await,
             Command::Stats(args) => cli::control::stats(args, out).await,

@@ -141,6 +141,47 @@ pub fn write_stats(replicas: &[Stats], mut out: impl Write) -> io::Result<()> {
         writeln!(out, "  latency   {}", summary(&s.latency_us))?;
         writeln!(out, "  queue     {}", summary(&s.queue_us))?;
         writeln!(out, "  inference {}", summary(&s.inference_us))?;
+        write_interfaces(s, &mut out)?;
+    }
+    Ok(())
+}
+
+/// The lines of the QTC labeller and the streaming mode, when they saw any traffic.
+fn write_interfaces(s: &Stats, mut out: impl Write) -> io::Result<()> {
+    let q = &s.qtc;
+    if q.requests.total() > 0 {
+        writeln!(
+            out,
+            "  qtc       {} requests, {} ok; {}",
+            q.requests.total(),
+            q.requests.ok,
+            summary(&q.latency_us)
+        )?;
+    }
+    let st = &s.streams;
+    if st.frames.received > 0 {
+        let f = &st.frames;
+        writeln!(
+            out,
+            "  streams   {} now, {} agents, {} KiB; frames {} received, {} accepted, {} rejected, {} dropped",
+            st.streams,
+            st.agents,
+            st.memory_bytes / 1024,
+            f.received,
+            f.accepted,
+            f.rejected,
+            f.dropped
+        )?;
+        writeln!(
+            out,
+            "  forecasts {} published, {} errors, {} superseded; agents expired {}, streams expired {}; {}",
+            st.forecasts.ok,
+            st.forecasts.total() - st.forecasts.ok,
+            st.forecasts_dropped,
+            st.agents_expired,
+            st.streams_expired,
+            summary(&st.latency_us)
+        )?;
     }
     Ok(())
 }
