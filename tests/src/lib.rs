@@ -100,3 +100,21 @@ pub fn crowd_with(
     s.options.horizon = horizon;
     s
 }
+
+/// The rows of the ZARA1 test sequence (`data/eth_ucy/zara1/test/crowds_zara01.txt`).
+pub fn zara1_test_rows() -> anyhow::Result<Vec<neurosym_core::dataset::Row>> {
+    use neurosym_core::dataset::{EthUcyScene, Split, data_root, read_eth_ucy};
+    let dir = EthUcyScene::Zara1.split_dir(&data_root(None), Split::Test);
+    let path = dir.join("crowds_zara01.txt");
+    read_eth_ucy(&path).with_context(|| format!("reading {}", path.display()))
+}
+
+/// A client of the library over the test server's session (bincode, 10 s timeout).
+pub async fn library_client(server: &TestServer) -> anyhow::Result<neurosym_client::Client> {
+    let opts = neurosym_client::ClientOptions {
+        timeout: std::time::Duration::from_secs(10),
+        discovery: false,
+        ..neurosym_client::ClientOptions::default()
+    };
+    Ok(neurosym_client::Client::new(server.client.clone(), opts).await?)
+}

@@ -8,5 +8,7 @@ mod data;
 mod errors;
 mod overload;
 mod predict;
+mod qtc;
 mod reload;
 mod shutdown;
+mod stream;
