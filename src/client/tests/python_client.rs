@@ -121,3 +121,95 @@ async fn python_client_gets_a_forecast_from_the_server() -> anyhow::Result<()> {
     );
     server.stop().await
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn python_stream_client_prints_a_forecast_per_frame() -> anyhow::Result<()> {
+    ensure_zenoh_module().await?;
+    let server = start_cv_server().await?;
+    let script = repo_root().join("examples/python/stream_client.py");
+    let script = script.to_string_lossy().into_owned();
+    let args = [
+        script.as_str(),
+        "--model",
+        "cv",
+        "--frames",
+        "6",
+        "--rate",
+        "10",
+        "--seed",
+        "3",
+        "--connect",
+        &server.endpoint,
+        "--no-multicast-scouting",
+    ];
+    let out = python(&args).await?;
+    assert!(
+        out.status.success(),
+        "stream_client failed:\n{}{}",
+        text(&out.stdout),
+        text(&out.stderr)
+    );
+    let stdout = text(&out.stdout);
+    let lines: Vec<&str> = stdout.lines().collect();
+    assert_eq!(lines.len(), 6, "{stdout}");
+    for (seq, line) in lines.iter().enumerate() {
+        assert!(
+            line.starts_with(&format!("forecast python-demo/{seq} at")),
+            "{line}"
+        );
+        assert!(
+            line.contains("east -> (") && line.contains("north -> ("),
+            "{line}"
+        );
+    }
+    let mut args = args.to_vec();
+    args[2] = "nosuch";
+    let out = python(&args).await?;
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out.stdout));
+    assert!(
+        text(&out.stdout).contains("unknown_model"),
+        "{}",
+        text(&out.stdout)
+    );
+    server.stop().await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn python_label_client_prints_the_pairs_of_an_agent() -> anyhow::Result<()> {
+    ensure_zenoh_module().await?;
+    let server = start_cv_server().await?;
+    let script = repo_root().join("examples/python/label_client.py");
+    let script = script.to_string_lossy().into_owned();
+    let connect = ["--connect", &server.endpoint, "--no-multicast-scouting"];
+    let mut args = vec![
+        script.as_str(),
+        "--scene",
+        "examples/scene-crossing.json",
+        "--calculus",
+        "b",
+        "--ids",
+        "ped-east",
+    ];
+    args.extend(connect);
+    let out = python(&args).await?;
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let stdout = text(&out.stdout);
+    let lines: Vec<&str> = stdout.lines().collect();
+    assert!(lines[0].starts_with("QTC_B threshold"), "{stdout}");
+    // 4 agents: ped-east with each of the 3 others, both ways.
+    assert_eq!(lines.len(), 1 + 6, "{stdout}");
+    assert!(
+        lines[1..].iter().all(|l| l.contains("ped-east")),
+        "{stdout}"
+    );
+    let mut args = vec![script.as_str(), "--threshold", "-1"];
+    args.extend(connect);
+    let out = python(&args).await?;
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stderr).contains("bad_request"),
+        "{}",
+        text(&out.stderr)
+    );
+    server.stop().await
+}
