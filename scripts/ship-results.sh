@@ -33,4 +33,5 @@ case "${1:-}" in
   --check) ;;
   *) echo "usage: $0 exp|recipe|--check" >&2; exit 2 ;;
 esac
-cargo test --release --locked -p neurosym-train --test shipped_models -- --nocapture
+# --workspace: the same feature set as the README's test command, so nothing is rebuilt for it.
+cargo test --workspace --release --locked --test shipped_models -- --nocapture

@@ -26,6 +26,8 @@ enum Command {
     Cnd(cli::cnd::CndArgs),
     /// Forecast a scene file (a JSON Snapshot) with a running server.
     Predict(cli::predict::PredictArgs),
+    /// Score a running server's forecasts on recorded trajectories (best-of-K ADE/FDE).
+    Score(cli::score::ScoreArgs),
     /// List the models the servers serve.
     Models(cli::control::ControlArgs),
     /// Show the health of every server replica; exits 1 unless at least one answers and every
@@ -81,6 +83,7 @@ fn run_online(command: &Command, out: impl io::Write) -> anyhow::Result<u8> {
     runtime.block_on(async {
         match command {
             Command::Predict(args) => cli::predict::run(args, out).await,
+            Command::Score(args) => cli::score::run(args, out).await,
             Command::Models(args) => cli::control::models(args, out).await,
             Command::Health(args) => cli::control::health(args, out).await,
             Command::Stats(args) => cli::control::stats(args, out).await,

@@ -189,3 +189,75 @@ async fn load_without_a_server_fails_clearly() -> TestResult {
     assert_eq!(out.status.code(), Some(2));
     Ok(())
 }
+
+/// Constant velocity by hand: the last observed step, repeated (the oracle for `score`).
+fn cv_rollout(w: &neurosym_core::window::SceneWindow, obs: usize, pred: usize) -> Vec<[f64; 2]> {
+    let p = w.num_agents();
+    let mut out = vec![[0.0; 2]; pred * p];
+    for a in 0..p {
+        let (last, prev) = (w.pos(obs - 1, a), w.pos(obs - 2, a));
+        for t in 0..pred {
+            let k = (t + 1) as f64;
+            out[t * p + a] = [
+                last[0] + k * (last[0] - prev[0]),
+                last[1] + k * (last[1] - prev[1]),
+            ];
+        }
+    }
+    out
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn score_through_the_server_equals_the_offline_metrics() -> TestResult {
+    use neurosym_client::cli::score::{TracksFormat, read_windows};
+    use neurosym_core::metrics::{Evaluation, Protocol, window_errors};
+
+    let tracks = neurosym_core::dataset::data_root(None).join("eth_ucy/zara1/test/crowds_zara01.txt");
+    let pred = 8;
+    let windows = read_windows(&tracks, TracksFormat::EthUcy, pred)?;
+    assert!(windows.len() > 100, "{} windows", windows.len());
+    let mut expected = Evaluation::new(Protocol::Scene, pred);
+    for w in &windows {
+        let gt = w.tail(8);
+        expected.add(&window_errors(&cv_rollout(w, 8, pred), gt, 1, pred, w.num_agents()));
+    }
+    let expected = expected.summary();
+
+    let server = start_cv_server().await?;
+    let tracks_arg = tracks.display().to_string();
+    let args = [
+        "score", "--tracks", &tracks_arg, "--models", "cv", "--samples", "1", "--pred-len", "8",
+        "--format", "json",
+    ];
+    let out = run(&args, &server.endpoint).await?;
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let scores: serde_json::Value = serde_json::from_slice(&out.stdout)?;
+    let got = &scores[0];
+    assert_eq!(got["model"], "cv");
+    assert_eq!(got["samples"], 1);
+    assert_eq!(got["n_windows"], windows.len());
+    for (key, want) in [("ade", expected.ade), ("fde", expected.fde)] {
+        let g = got[key].as_f64().unwrap();
+        assert!((g - want).abs() < 1e-9, "{key}: served {g}, offline {want}");
+    }
+
+    // A file with no window is a clear error (exit 2), not an empty score.
+    let dir = tempfile::tempdir()?;
+    let empty = dir.path().join("short.txt");
+    std::fs::write(&empty, "0 1 0.0 0.0\n10 1 0.4 0.0\n")?;
+    let empty_arg = empty.display().to_string();
+    let out = run(&["score", "--tracks", &empty_arg, "--models", "cv"], &server.endpoint).await?;
+    assert_eq!(out.status.code(), Some(2));
+    assert!(text(&out.stderr).contains("has no window"), "{}", text(&out.stderr));
+    server.stop().await
+}
+
+#[test]
+fn score_reads_the_jrdb_cafe_as_windows() -> TestResult {
+    use neurosym_client::cli::score::{TracksFormat, read_windows};
+    let cafe = neurosym_core::dataset::data_root(None).join("jrdb/bytes-cafe-2019-02-07_0.csv");
+    let windows = read_windows(&cafe, TracksFormat::Jrdb, 12)?;
+    assert!(!windows.is_empty());
+    assert!(windows.iter().all(|w| w.num_agents() >= 2 && w.seq_len() == 20));
+    Ok(())
+}

@@ -34,3 +34,4 @@ mod run_files;
 pub mod sgan;
 pub mod train_command;
 pub mod tune_cv;
+pub mod tune_noise;

@@ -26,6 +26,8 @@ enum Command {
     Plot(plot::PlotArgs),
     /// Choose the CV-S spread on the leave-one-out train splits (grid search per protocol and horizon).
     TuneCv(neurosym_train::tune_cv::TuneCvArgs),
+    /// Choose an SGAN-family model's sampling σ of z on the val split; write the tuned model file.
+    TuneNoise(neurosym_train::tune_noise::TuneNoiseArgs),
 }
 
 fn main() -> ExitCode {
@@ -44,6 +46,7 @@ fn main() -> ExitCode {
         Command::QtcStats(args) => qtc_stats::run(&args),
         Command::Plot(args) => plot::run(&args),
         Command::TuneCv(args) => neurosym_train::tune_cv::run(&args),
+        Command::TuneNoise(args) => neurosym_train::tune_noise::run(&args),
         Command::Train(command) => train_command::run(&command).and_then(|outcome| {
             println!("{}", serde_json::to_string_pretty(&outcome)?);
             Ok(())

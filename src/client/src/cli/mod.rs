@@ -1,7 +1,7 @@
 //! Subcommands of the `neurosym` CLI. `qtc` (label pairs of tracks) and `cnd` (print a
 //! conceptual neighbourhood) need no server: each is a function over a reader / writer that
 //! returns the process exit code, so it is unit-testable without spawning the binary.
-//! `predict`, `models`, `health` and `stats` talk to a server (`online` holds their shared
+//! `predict`, `score`, `models`, `health` and `stats` talk to a server (`online` holds their shared
 //! flags); `load` lives in [`crate::load`].
 //!
 //! Exit codes: 0 success; 1 some input lines failed (each answered with an error line), or
@@ -13,6 +13,7 @@ pub mod control;
 pub mod online;
 pub mod predict;
 pub mod qtc;
+pub mod score;
 
 // The QTC flags (`--calculus`, `--q12`, `--rule`) take the core types themselves
 // (`neurosym_core::qtc::{Calculus, Q12Rule, CndRule}`, `clap::ValueEnum` with its `clap` feature),

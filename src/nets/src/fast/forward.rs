@@ -144,6 +144,11 @@ impl FastSgan {
         self.w.noise_dim
     }
 
+    /// Standard deviation of the noise when sampling.
+    pub fn noise_std(&self) -> f32 {
+        self.w.noise_std
+    }
+
     /// Whether the model pools with NeuroSyM pooling (and so reads `pair_weights`).
     pub fn uses_pair_weights(&self) -> bool {
         matches!(self.w.pool, PoolWeights::NeuroSym(_))

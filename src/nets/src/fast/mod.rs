@@ -171,7 +171,7 @@ impl FastSganPredictor {
             b.samples.push(j.options.samples);
             steps = steps.max(j.options.horizon.min(self.model.pred_len()));
             // One vector per sample, not repeated per agent: the forward broadcasts it.
-            packing::draw_noise(j.options, nd, &mut b.noise);
+            packing::draw_noise(j.options, nd, self.model.noise_std(), &mut b.noise);
         }
         packing::pack_observations(
             jobs,

@@ -77,6 +77,8 @@ pub(super) struct FastWeights {
     pub ctx_dim: usize,
     /// Noise size.
     pub noise_dim: usize,
+    /// Standard deviation of the noise when sampling (`SganConfig::noise_std`).
+    pub noise_std: f32,
     /// Pooling output width (0 without pooling).
     pub bottleneck: usize,
     /// Pooling hidden width (`pool_mlp_dim`).
@@ -358,6 +360,7 @@ impl FastWeights {
             mlp_dim: mlp,
             ctx_dim: ctx,
             noise_dim: cfg.noise_dim,
+            noise_std: cfg.noise_std,
             bottleneck,
             pool_hid: hid,
             enc_a_t: enc_a.t_f32(),

@@ -100,7 +100,7 @@ pub fn heading(v: [f32; 2]) -> (f32, f32) {
 ///
 /// `Default` is SGAN-20VP-20 (pred_len 12); [`SganConfig::sgan_20v_20`] and [`SganConfig::neurosym`]
 /// give the other two models. Missing fields in a serialised config take the default's value.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct SganConfig {
     /// Observed steps (8).
@@ -133,6 +133,10 @@ pub struct SganConfig {
     pub d_type: DiscriminatorType,
     /// What the decoder's output means (SGAN: absolute displacements).
     pub decoding: Decoding,
+    /// Standard deviation of z when the model samples forecasts (serving and evaluation): a
+    /// sampling temperature, 1 unless chosen on the val split after training
+    /// (`neurosym-train tune-noise`). Training always draws z ~ N(0, 1).
+    pub noise_std: f32,
 }
 
 impl Default for SganConfig {
@@ -160,6 +164,7 @@ impl SganConfig {
             encoder_h_dim_d: 48,
             d_type: DiscriminatorType::Global,
             decoding: Decoding::Absolute,
+            noise_std: 1.0,
         }
     }
 
@@ -223,6 +228,12 @@ impl SganConfig {
             return Err(Error::Config(
                 "noise_dim must be > 0 (the noise-free SGAN variant is not implemented)".into(),
             ));
+        }
+        if !(self.noise_std.is_finite() && self.noise_std > 0.0) {
+            return Err(Error::Config(format!(
+                "noise_std must be finite and > 0, not {}",
+                self.noise_std
+            )));
         }
         if self.noise_dim >= self.decoder_h_dim_g {
             return Err(Error::Config(format!(

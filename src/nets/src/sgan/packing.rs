@@ -81,13 +81,16 @@ pub fn pack_observations(
 }
 
 /// Appends a job's noise to `out`: `options.samples` vectors of `noise_dim`, drawn from
-/// `Rng::new(options.seed)` in sample order.
-pub fn draw_noise(options: PredictOptions, noise_dim: usize, out: &mut Vec<f32>) {
+/// `Rng::new(options.seed)` in sample order, N(0, `std`²).
+pub fn draw_noise(options: PredictOptions, noise_dim: usize, std: f32, out: &mut Vec<f32>) {
     let mut rng = Rng::new(options.seed);
     for _ in 0..options.samples {
         let start = out.len();
         out.resize(start + noise_dim, 0.0);
         rng.fill_normal_f32(&mut out[start..]);
+        if std != 1.0 {
+            out[start..].iter_mut().for_each(|z| *z *= std);
+        }
     }
 }
 
@@ -124,4 +127,26 @@ pub fn accumulate(
         positions,
     };
     (prediction, row)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_noise_std_scales_the_same_draws() {
+        let options = PredictOptions {
+            samples: 3,
+            horizon: 12,
+            seed: 42,
+        };
+        let (mut unit, mut scaled) = (Vec::new(), Vec::new());
+        draw_noise(options, 8, 1.0, &mut unit);
+        draw_noise(options, 8, 0.5, &mut scaled);
+        assert_eq!(unit.len(), 24);
+        assert!(unit.iter().any(|z| *z != 0.0));
+        for (u, s) in unit.iter().zip(&scaled) {
+            assert_eq!(*s, u * 0.5);
+        }
+    }
 }

@@ -90,11 +90,11 @@ impl SganData {
 }
 
 /// Train, val and test windows of a run, and the scenes whose train splits were used.
-struct Splits {
-    train: Vec<SceneWindow>,
-    val: Vec<SceneWindow>,
-    test: Vec<SceneWindow>,
-    train_scenes: Vec<String>,
+pub(crate) struct Splits {
+    pub(crate) train: Vec<SceneWindow>,
+    pub(crate) val: Vec<SceneWindow>,
+    pub(crate) test: Vec<SceneWindow>,
+    pub(crate) train_scenes: Vec<String>,
 }
 
 /// The windows of `--dataset` (a held-out scene, or `all`), at most `--max-windows` per split.
@@ -106,15 +106,20 @@ fn load_splits(args: &SganArgs, wcfg: WindowConfig) -> Result<Splits> {
         }
         w
     };
-    let mut splits = if args.dataset == "all" {
-        union_splits(&root, wcfg)?
-    } else {
-        leave_one_out(&root, args.dataset.parse()?, wcfg)?
-    };
+    let mut splits = dataset_splits(&root, &args.dataset, wcfg)?;
     splits.train = limit(splits.train);
     splits.val = limit(splits.val);
     splits.test = limit(splits.test);
     Ok(splits)
+}
+
+/// The windows of a `--dataset` (a held-out scene, or `all`) under the data `root`.
+pub(crate) fn dataset_splits(root: &std::path::Path, dataset: &str, wcfg: WindowConfig) -> Result<Splits> {
+    if dataset == "all" {
+        union_splits(root, wcfg)
+    } else {
+        leave_one_out(root, dataset.parse()?, wcfg)
+    }
 }
 
 /// The union of the five train (val) splits: every recording's train (val) file once; no test.

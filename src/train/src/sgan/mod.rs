@@ -15,7 +15,7 @@
 
 pub mod args;
 mod best;
-mod data;
+pub(crate) mod data;
 mod fast_step;
 pub mod models;
 pub mod step;

@@ -1,0 +1,176 @@
+//! `neurosym-train tune-noise`: chooses an SGAN-family model's sampling temperature, the σ of its
+//! noise z (`SganConfig::noise_std`, 1 in training), on the **val** split, and writes a copy of the
+//! model file that samples with it.
+//!
+//! Every candidate σ is scored as the trainer's validation scores a generator: best of
+//! `--samples`, scene protocol, through the serving predictor, on the val windows of the model's
+//! `--dataset` (the other four scenes' val files for a held-out scene, the union of the val splits
+//! for `all`), seed `--seed`. The lowest val ADE wins (ties: the first candidate, so list 1
+//! first); the test split is never read for the choice. The written file's manifest holds the
+//! chosen σ in its config, every candidate's val ADE/FDE under `training.recipe.noise_std_tuning`,
+//! and its metrics measured again with the chosen σ (val, and test for a held-out scene) exactly as
+//! the trainer measures them, so `eval --seed <training seed>` reproduces its test numbers.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, ensure};
+use clap::Args;
+use serde::Serialize;
+
+use neurosym_core::dataset::{EthUcyScene, data_root};
+use neurosym_core::metrics::{MetricSummary, Protocol};
+use neurosym_core::window::{SceneWindow, WindowConfig};
+use neurosym_nets::loader::predictor_from_bytes;
+use neurosym_nets::model_file::{
+    Manifest, ModelFile, model_file_bytes, read_model_file, write_atomically,
+};
+use neurosym_nets::predictor::Architecture;
+
+use crate::evaluate::evaluate_windows;
+use crate::sgan::data::dataset_splits;
+
+/// Arguments of `neurosym-train tune-noise`.
+#[derive(Debug, Args)]
+pub struct TuneNoiseArgs {
+    /// The model file to tune (SGAN family).
+    #[arg(long)]
+    pub model: PathBuf,
+    /// What the model was trained for: its held-out scene, or `all`.
+    #[arg(long)]
+    pub dataset: String,
+    /// Candidate σ of z.
+    #[arg(long, value_delimiter = ',', default_value = "1,0.5,0.75,1.25,1.5,2")]
+    pub candidates: Vec<f32>,
+    /// Samples K for best-of-K.
+    #[arg(long, default_value_t = 20)]
+    pub samples: usize,
+    /// Seed of the val sampling (the trainer's validation uses the run seed).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Where to write the tuned model file.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Data root (holds eth_ucy/); defaults to $NEUROSYM_DATA or the checkout's data/.
+    #[arg(long, env = "NEUROSYM_DATA")]
+    pub data_root: Option<PathBuf>,
+}
+
+/// One candidate's val score.
+#[derive(Debug, Clone, Copy, Serialize)]
+struct Candidate {
+    noise_std: f32,
+    val_ade: f64,
+    val_fde: f64,
+}
+
+/// `file` sampling with σ `std`: its manifest with `config.noise_std` set, as model-file bytes.
+fn with_noise_std(file: &ModelFile, std: f32) -> Result<(Manifest, Vec<u8>)> {
+    let mut manifest = file.manifest.clone();
+    let config = manifest
+        .config
+        .as_object_mut()
+        .context("the manifest's config is not an object")?;
+    config.insert("noise_std".into(), serde_json::json!(std));
+    let bytes = model_file_bytes(&manifest, &file.tensors)?;
+    Ok((manifest, bytes))
+}
+
+/// Best-of-K, scene protocol, of `bytes` on `windows`.
+fn score(
+    bytes: &[u8],
+    windows: &[SceneWindow],
+    pred_len: usize,
+    args: &TuneNoiseArgs,
+    seed: u64,
+    stream: u64,
+) -> Result<MetricSummary> {
+    let predictor = predictor_from_bytes("tune-noise", bytes)?;
+    evaluate_windows(
+        predictor.as_ref(),
+        windows,
+        &WindowConfig::sgan(pred_len),
+        args.samples,
+        Protocol::Scene,
+        seed,
+        stream,
+    )
+}
+
+/// Runs the search and writes the tuned file.
+pub fn run(args: &TuneNoiseArgs) -> Result<()> {
+    ensure!(!args.candidates.is_empty(), "--candidates is empty");
+    ensure!(
+        args.candidates.iter().all(|c| c.is_finite() && *c > 0.0),
+        "every candidate must be finite and > 0"
+    );
+    let file = read_model_file(&args.model)
+        .with_context(|| format!("reading {}", args.model.display()))?;
+    ensure!(
+        matches!(
+            file.manifest.architecture,
+            Architecture::Sgan | Architecture::NeurosymSgan | Architecture::NeurosymSganConst
+        ),
+        "tune-noise tunes SGAN-family models, not {}",
+        file.manifest.architecture
+    );
+    let pred_len = file.manifest.pred_len;
+    let root = data_root(args.data_root.as_deref());
+    let splits = dataset_splits(&root, &args.dataset, WindowConfig::sgan(pred_len))?;
+    let mut tried = Vec::new();
+    for &std in &args.candidates {
+        let (_, bytes) = with_noise_std(&file, std)?;
+        let s = score(&bytes, &splits.val, pred_len, args, args.seed, 0)?;
+        eprintln!("noise_std {std}: val ADE {:.4} FDE {:.4}", s.ade, s.fde);
+        tried.push(Candidate {
+            noise_std: std,
+            val_ade: s.ade,
+            val_fde: s.fde,
+        });
+    }
+    let best = tried
+        .iter()
+        .fold(tried[0], |b, c| if c.val_ade < b.val_ade { *c } else { b });
+    write_tuned(&file, best, &tried, &splits, args)?;
+    println!("{}", serde_json::to_string(&best)?);
+    Ok(())
+}
+
+/// Writes `file` with `best`'s σ, the search in its recipe and its metrics measured again.
+fn write_tuned(
+    file: &ModelFile,
+    best: Candidate,
+    tried: &[Candidate],
+    splits: &crate::sgan::data::Splits,
+    args: &TuneNoiseArgs,
+) -> Result<()> {
+    let (mut manifest, bytes) = with_noise_std(file, best.noise_std)?;
+    manifest.version = format!("{}-noise{}", manifest.version, best.noise_std);
+    let seed = manifest.training.as_ref().map_or(0, |t| t.seed);
+    let test_stream = args
+        .dataset
+        .parse::<EthUcyScene>()
+        .map_or(0, |scene| scene as u64);
+    manifest.metrics.clear();
+    for (split, windows, stream) in [("val", &splits.val, 0), ("test", &splits.test, test_stream)] {
+        if !windows.is_empty() {
+            let s = score(&bytes, windows, manifest.pred_len, args, seed, stream)?;
+            manifest.metrics.insert(split.to_string(), s);
+        }
+    }
+    if let Some(training) = manifest.training.as_mut() {
+        training.recipe.insert(
+            "noise_std_tuning".into(),
+            serde_json::json!({
+                "split": "val",
+                "samples": args.samples,
+                "seed": args.seed,
+                "criterion": "lowest best-of-K val ADE, scene protocol",
+                "candidates": tried,
+                "chosen": best.noise_std,
+            }),
+        );
+    }
+    let out = model_file_bytes(&manifest, &file.tensors)?;
+    write_atomically(&args.out, &out)?;
+    Ok(())
+}
