@@ -133,7 +133,11 @@ pub fn cv_spread(args: &EvalArgs) -> ConstantVelocity {
 
 /// The model of `--model`: `cv` (with the spread `cv`), or a model file (NeuroSyM manifest, or a
 /// released SGAN checkpoint).
-fn load_model(spec: &str, pred_len: usize, cv: ConstantVelocity) -> Result<Arc<dyn Predictor>> {
+pub(crate) fn load_model(
+    spec: &str,
+    pred_len: usize,
+    cv: ConstantVelocity,
+) -> Result<Arc<dyn Predictor>> {
     if spec == "cv" {
         return Ok(Arc::new(CvPredictor::new(0.4, 8, pred_len).with_model(cv)));
     }

@@ -14,18 +14,25 @@
 //! - [`batch`]: training samples (windows + NeuroSyM weights), collation, the shuffling loader.
 //! - [`eval`]: `neurosym-train eval` (arguments, report as a table or JSON).
 //! - [`evaluate`]: best-of-K evaluation of any predictor on scene windows.
-//! - [`plot`]: `neurosym-train plot`, a PNG of test windows with K samples per model.
+//! - [`plot`]: `neurosym-train plot`, a PNG of test windows with K samples per model; one panel
+//!   of it is [`plot_panel`].
+//! - [`curves`]: `neurosym-train curves`, validation ADE/FDE against iterations from model files'
+//!   manifests ([`val_history`]).
+//! - [`plot_text`]: the font the plots ship and their titles.
 //! - [`qtc_stats`]: `neurosym-train qtc-stats`, the QTC state distribution per threshold on ETH/UCY.
 
 pub mod augment;
 pub mod batch;
 mod checkpoint;
+pub mod curves;
 pub mod darnn;
 pub mod eval;
 pub mod evaluate;
 pub mod learner;
 pub mod legacy_args;
 pub mod plot;
+pub mod plot_panel;
+pub mod plot_text;
 mod progress;
 pub mod qtc_args;
 pub mod qtc_stats;
@@ -34,3 +41,4 @@ mod run_files;
 pub mod sgan;
 pub mod train_command;
 pub mod tune_cv;
+pub mod val_history;

@@ -3,7 +3,7 @@
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use neurosym_train::{eval, legacy_args, plot, qtc_stats, train_command};
+use neurosym_train::{curves, eval, legacy_args, plot, qtc_stats, train_command};
 
 /// NeuroSyM trainer and evaluator.
 #[derive(Debug, Parser)]
@@ -24,6 +24,8 @@ enum Command {
     QtcStats(qtc_stats::QtcStatsArgs),
     /// Draw test windows with observed tracks, ground truth and K samples per model (PNG).
     Plot(plot::PlotArgs),
+    /// Draw validation ADE and FDE against iterations for runs, from their model files (PNG).
+    Curves(curves::CurvesArgs),
     /// Choose the CV-S spread on the leave-one-out train splits (grid search per protocol and horizon).
     TuneCv(neurosym_train::tune_cv::TuneCvArgs),
 }
@@ -43,6 +45,7 @@ fn main() -> ExitCode {
         Command::Eval(args) => eval::run(&args),
         Command::QtcStats(args) => qtc_stats::run(&args),
         Command::Plot(args) => plot::run(&args),
+        Command::Curves(args) => curves::run(&args),
         Command::TuneCv(args) => neurosym_train::tune_cv::run(&args),
         Command::Train(command) => train_command::run(&command).and_then(|outcome| {
             println!("{}", serde_json::to_string_pretty(&outcome)?);

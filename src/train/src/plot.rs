@@ -1,36 +1,45 @@
 //! `neurosym-train plot`: a PNG of a few test windows with the observed tracks, the ground truth and
 //! the K sampled futures of one or more models, side by side.
 //!
-//! Rows are windows, columns are models (in the order given). In every panel: observed tracks in
-//! black (a dot at the last observed position), the ground-truth future in green, each model's K
-//! samples as thin translucent lines (one colour per model), and a 1 m scale bar in the lower left
-//! corner. All panels of a row share one square viewport, so the models can be compared by eye.
-//! The samples are drawn with the evaluation's per-window seeds (`evaluate::window_seed`, the same
-//! as `neurosym-train eval --seed`), so the plot shows exactly the samples the metrics scored.
+//! Rows are windows, columns are models (in the order given; `cv` is constant velocity, sampled
+//! as CV-S with the tuned spread when K > 1, exactly as `neurosym-train eval --model cv`). Every
+//! panel has a title (model, scene, window index, and that window's best-of-K ADE/FDE of the
+//! model, scene protocol), a legend (observed, ground truth, the model's samples) and axes in
+//! metres (tick labels, a grid). In every panel: observed tracks in black (a dot at the last
+//! observed position), the ground-truth future in green, each model's K samples as thin
+//! translucent lines (one colour per model). All panels of a row show the same region at equal
+//! metres per pixel on both axes, so the models can be compared by eye. The samples are drawn
+//! with the evaluation's per-window seeds (`evaluate::window_seed`, the same as
+//! `neurosym-train eval --seed`), so the plot shows, and its titles score, exactly the samples the
+//! metrics scored.
 //!
-//! The image carries no text (plotters is built without a font backend, which would pull in system
-//! font libraries); docs/results.md captions each plot.
+//! The text is drawn with the font the binary ships (`plot_text`), not a system font.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use anyhow::{Context, Result, ensure};
 use clap::Args;
+use neurosym_core::cv::ConstantVelocity;
 use neurosym_core::dataset::{EthUcyScene, Split, data_root};
+use neurosym_core::metrics::{Evaluation, MetricSummary, Protocol, window_errors};
 use neurosym_core::track::Point;
 use neurosym_core::window::{SceneWindow, WindowConfig, WindowSet};
-use neurosym_nets::loader::load_predictor;
 use neurosym_nets::predictor::{PredictJob, PredictOptions, Prediction, Predictor, PreparedScene};
 use plotters::prelude::*;
 
+use crate::eval::load_model;
 use crate::evaluate::window_seed;
+use crate::plot_panel::{Panel, draw_panel};
+use crate::plot_text;
 
 /// Arguments of `neurosym-train plot`.
 #[derive(Debug, Clone, Args)]
 pub struct PlotArgs {
-    /// Model files, comma-separated: one column each, in this order.
+    /// Models, comma-separated: one column each, in this order. `cv` (constant velocity; CV-S
+    /// with the tuned spread when --samples > 1, as `eval --model cv`) or a model file.
     #[arg(long, value_delimiter = ',', required = true)]
-    pub models: Vec<PathBuf>,
+    pub models: Vec<String>,
     /// Test scene (leave-one-out split).
     #[arg(long)]
     pub dataset: String,
@@ -53,7 +62,7 @@ pub struct PlotArgs {
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Panel size in pixels.
-    #[arg(long, default_value_t = 420)]
+    #[arg(long, default_value_t = 480)]
     pub panel: u32,
     /// Output PNG.
     #[arg(long)]
@@ -70,6 +79,12 @@ const MODEL_COLOURS: [RGBColor; 4] = [
     RGBColor(148, 103, 189),
     RGBColor(255, 127, 14),
 ];
+
+/// A model column: its name (the file stem, or `cv`) and the predictor.
+struct Column {
+    name: String,
+    predictor: Arc<dyn Predictor>,
+}
 
 /// Indices of `count` windows with `min..=max` agents in which the agents move (mean ground-truth
 /// path ≥ 1 m), spread evenly over the split.
@@ -111,23 +126,20 @@ fn dist(a: Point, b: Point) -> f64 {
 pub fn run(args: &PlotArgs) -> Result<()> {
     ensure!(
         !args.models.is_empty() && args.models.len() <= MODEL_COLOURS.len(),
-        "--models takes 1 to {} files",
+        "--models takes 1 to {} models",
         MODEL_COLOURS.len()
     );
     ensure!(
-        args.samples > 0 && args.windows > 0,
-        "--samples and --windows must be > 0"
+        args.samples > 0 && args.windows > 0 && args.panel >= 200,
+        "--samples and --windows must be > 0, --panel at least 200 pixels"
     );
+    plot_text::register()?;
     let scene: EthUcyScene = args.dataset.parse().context("--dataset")?;
     let cfg = WindowConfig::sgan(args.pred_len);
     let root = data_root(args.data_root.as_deref());
     let set = WindowSet::eth_ucy(&root, scene, Split::Test, cfg)
         .with_context(|| format!("loading the {scene} test split from {}", root.display()))?;
-    let models: Vec<Arc<dyn Predictor>> = args
-        .models
-        .iter()
-        .map(|p| load_predictor(p).with_context(|| format!("loading {}", p.display())))
-        .collect::<Result<_>>()?;
+    let columns = load_columns(&args.models, args.pred_len)?;
     let picked = pick_windows(
         &set.windows,
         cfg.obs_len,
@@ -141,64 +153,157 @@ pub fn run(args: &PlotArgs) -> Result<()> {
         args.min_agents,
         args.max_agents
     );
-    // predictions[row][model]
-    let mut predictions: Vec<Vec<Prediction>> = Vec::new();
-    for &i in &picked {
-        let w = &set.windows[i];
-        let prepared = PreparedScene {
-            obs_len: cfg.obs_len,
-            num_agents: w.num_agents(),
-            positions: w.head(cfg.obs_len).to_vec(),
-            static_objects: Vec::new(),
-        };
-        let job = PredictJob {
-            scene: &prepared,
-            options: PredictOptions {
-                samples: args.samples,
-                horizon: cfg.pred_len,
-                // The seed `evaluate_windows` gives window i of this scene's stream.
-                seed: window_seed(args.seed, scene as u64, i),
-            },
-        };
-        let row = models
-            .iter()
-            .map(|m| {
-                m.predict_batch(std::slice::from_ref(&job))?
-                    .pop()
-                    .context("no prediction")
-            })
-            .collect::<Result<Vec<_>>>()?;
-        predictions.push(row);
-    }
-    let (cols, rows) = (models.len() as u32, picked.len() as u32);
-    let root_area =
-        BitMapBackend::new(&args.out, (cols * args.panel, rows * args.panel)).into_drawing_area();
-    root_area.fill(&WHITE)?;
-    let panels = root_area.split_evenly((rows as usize, cols as usize));
-    for (r, &i) in picked.iter().enumerate() {
-        let w = &set.windows[i];
-        let (lo, hi) = viewport(w, &predictions[r]);
-        for (c, pred) in predictions[r].iter().enumerate() {
-            let area = &panels[r * cols as usize + c];
-            draw_panel(area, w, cfg.obs_len, pred, MODEL_COLOURS[c], lo, hi)?;
-        }
-    }
-    root_area.present()?;
+    // predictions[row][column]
+    let predictions = picked
+        .iter()
+        .map(|&i| {
+            columns
+                .iter()
+                .map(|c| {
+                    let seed = window_seed(args.seed, scene as u64, i);
+                    predict_window(
+                        c.predictor.as_ref(),
+                        &set.windows[i],
+                        &cfg,
+                        args.samples,
+                        seed,
+                    )
+                })
+                .collect::<Result<Vec<_>>>()
+        })
+        .collect::<Result<Vec<_>>>()?;
+    draw(
+        args,
+        scene,
+        &set.windows,
+        &cfg,
+        &picked,
+        &columns,
+        &predictions,
+    )?;
     eprintln!(
         "wrote {} ({} windows of {scene}: {:?}; columns: {})",
         args.out.display(),
         picked.len(),
         picked,
-        args.models
-            .iter()
-            .map(|p| p.display().to_string())
-            .collect::<Vec<_>>()
-            .join(", ")
+        args.models.join(", ")
     );
     Ok(())
 }
 
-/// A square viewport around every point of the window and of the row's predictions, with a margin.
+/// Loads the models of `--models`.
+fn load_columns(specs: &[String], pred_len: usize) -> Result<Vec<Column>> {
+    let cv = ConstantVelocity::tuned(Protocol::Scene, pred_len);
+    specs
+        .iter()
+        .map(|spec| {
+            Ok(Column {
+                name: model_name(spec),
+                predictor: load_model(spec, pred_len, cv)?,
+            })
+        })
+        .collect()
+}
+
+/// The name a column's title and legend give a model: `cv`, or the model file's stem.
+pub fn model_name(spec: &str) -> String {
+    if spec == "cv" {
+        return spec.to_string();
+    }
+    Path::new(spec)
+        .file_stem()
+        .map_or_else(|| spec.to_string(), |s| s.to_string_lossy().into_owned())
+}
+
+/// The K samples of `predictor` for window `w`, drawn with `seed` (the evaluation's seed of the
+/// window: [`window_seed`]).
+pub fn predict_window(
+    predictor: &dyn Predictor,
+    w: &SceneWindow,
+    cfg: &WindowConfig,
+    samples: usize,
+    seed: u64,
+) -> Result<Prediction> {
+    let prepared = PreparedScene {
+        obs_len: cfg.obs_len,
+        num_agents: w.num_agents(),
+        positions: w.head(cfg.obs_len).to_vec(),
+        static_objects: Vec::new(),
+    };
+    let job = PredictJob {
+        scene: &prepared,
+        options: PredictOptions {
+            samples,
+            horizon: cfg.pred_len,
+            seed,
+        },
+    };
+    predictor
+        .predict_batch(std::slice::from_ref(&job))?
+        .pop()
+        .context("the model returned no prediction")
+}
+
+/// The best-of-K ADE/FDE (scene protocol) of `pred` on window `w`: the evaluation's numbers for
+/// this window alone.
+pub fn window_metrics(w: &SceneWindow, pred: &Prediction, cfg: &WindowConfig) -> MetricSummary {
+    let errors = window_errors(
+        &pred.positions,
+        w.tail(cfg.obs_len),
+        pred.samples,
+        cfg.pred_len,
+        w.num_agents(),
+    );
+    let mut ev = Evaluation::new(Protocol::Scene, cfg.pred_len);
+    ev.add(&errors);
+    ev.summary()
+}
+
+/// Draws the grid of panels into `args.out`.
+fn draw(
+    args: &PlotArgs,
+    scene: EthUcyScene,
+    windows: &[SceneWindow],
+    cfg: &WindowConfig,
+    picked: &[usize],
+    columns: &[Column],
+    predictions: &[Vec<Prediction>],
+) -> Result<()> {
+    let (cols, rows) = (columns.len(), picked.len());
+    let size = (cols as u32 * args.panel, rows as u32 * args.panel);
+    let root_area = BitMapBackend::new(&args.out, size).into_drawing_area();
+    root_area.fill(&WHITE)?;
+    let areas = root_area.split_evenly((rows, cols));
+    for (r, &i) in picked.iter().enumerate() {
+        let w = &windows[i];
+        let viewport = viewport(w, &predictions[r]);
+        for (c, pred) in predictions[r].iter().enumerate() {
+            let m = window_metrics(w, pred, cfg);
+            let panel = Panel {
+                window: w,
+                obs_len: cfg.obs_len,
+                prediction: pred,
+                colour: MODEL_COLOURS[c],
+                title: vec![
+                    format!("{}: {scene} test window {i}", columns[c].name),
+                    format!(
+                        "ADE {:.3} m, FDE {:.3} m (best of {}, scene)",
+                        m.ade, m.fde, pred.samples
+                    ),
+                ],
+                samples_label: format!("{} samples (K = {})", columns[c].name, pred.samples),
+                viewport,
+            };
+            draw_panel(&areas[r * cols + c], &panel)?;
+        }
+    }
+    root_area
+        .present()
+        .with_context(|| format!("writing {}", args.out.display()))?;
+    Ok(())
+}
+
+/// A square region around every point of the window and of the row's predictions, with a margin.
 fn viewport(w: &SceneWindow, row: &[Prediction]) -> (Point, Point) {
     let mut lo = [f64::INFINITY; 2];
     let mut hi = [f64::NEG_INFINITY; 2];
@@ -218,76 +323,6 @@ fn viewport(w: &SceneWindow, row: &[Prediction]) -> (Point, Point) {
         [centre[0] - side / 2.0, centre[1] - side / 2.0],
         [centre[0] + side / 2.0, centre[1] + side / 2.0],
     )
-}
-
-fn draw_panel<DB: DrawingBackend>(
-    area: &DrawingArea<DB, plotters::coord::Shift>,
-    w: &SceneWindow,
-    obs_len: usize,
-    pred: &Prediction,
-    colour: RGBColor,
-    lo: Point,
-    hi: Point,
-) -> Result<()>
-where
-    DB::ErrorType: 'static,
-{
-    let margin = 6;
-    let inner = area.margin(margin, margin, margin, margin);
-    inner.fill(&RGBColor(250, 250, 250))?;
-    let mut chart = ChartBuilder::on(&inner).build_cartesian_2d(lo[0]..hi[0], lo[1]..hi[1])?;
-    let p = w.num_agents();
-    let seq = w.seq_len();
-    let gray = RGBColor(225, 225, 225);
-    // A 1 m grid.
-    let (x0, x1) = (lo[0].floor() as i64, hi[0].ceil() as i64);
-    let (y0, y1) = (lo[1].floor() as i64, hi[1].ceil() as i64);
-    for x in x0..=x1 {
-        chart.draw_series(LineSeries::new(
-            [(x as f64, lo[1]), (x as f64, hi[1])],
-            gray.stroke_width(1),
-        ))?;
-    }
-    for y in y0..=y1 {
-        chart.draw_series(LineSeries::new(
-            [(lo[0], y as f64), (hi[0], y as f64)],
-            gray.stroke_width(1),
-        ))?;
-    }
-    // Samples first, so the tracks stay visible on top.
-    let sample_style = colour.mix(0.35).stroke_width(1);
-    for a in 0..p {
-        for s in 0..pred.samples {
-            let start = w.pos(obs_len - 1, a);
-            let line = std::iter::once(start)
-                .chain((0..pred.horizon).map(|t| pred.at(s, t, a)))
-                .map(|q| (q[0], q[1]));
-            chart.draw_series(LineSeries::new(line, sample_style))?;
-        }
-    }
-    let green = RGBColor(44, 160, 44);
-    for a in 0..p {
-        let gt = (obs_len - 1..seq)
-            .map(|t| w.pos(t, a))
-            .map(|q| (q[0], q[1]));
-        chart.draw_series(LineSeries::new(gt, green.stroke_width(3)))?;
-        let obs = (0..obs_len).map(|t| w.pos(t, a)).map(|q| (q[0], q[1]));
-        chart.draw_series(LineSeries::new(obs, BLACK.stroke_width(3)))?;
-        let last = w.pos(obs_len - 1, a);
-        chart.draw_series(std::iter::once(Circle::new(
-            (last[0], last[1]),
-            4,
-            BLACK.filled(),
-        )))?;
-    }
-    // 1 m scale bar, lower left.
-    let side = hi[0] - lo[0];
-    let (bx, by) = (lo[0] + 0.05 * side, lo[1] + 0.05 * side);
-    chart.draw_series(LineSeries::new(
-        [(bx, by), (bx + 1.0, by)],
-        BLACK.stroke_width(4),
-    ))?;
-    Ok(())
 }
 
 #[cfg(test)]
@@ -322,5 +357,75 @@ mod tests {
         assert_eq!(pick_windows(&windows, 8, 2, 5, 3), vec![0, 3, 5]);
         assert_eq!(pick_windows(&windows, 8, 2, 5, 1), vec![3]);
         assert!(pick_windows(&windows, 8, 7, 9, 2).is_empty());
+    }
+
+    #[test]
+    fn model_names_are_file_stems_or_cv() {
+        assert_eq!(model_name("cv"), "cv");
+        assert_eq!(
+            model_name("runs/recipe/zara1_12_recipe_s0.safetensors"),
+            "zara1_12_recipe_s0"
+        );
+    }
+
+    /// The titles' per-window scores are the evaluation's: over a run of windows, their
+    /// agent-weighted mean is what `evaluate_windows` reports for the same windows and seed.
+    #[test]
+    fn window_scores_add_up_to_the_evaluation() -> Result<()> {
+        use crate::evaluate::evaluate_windows;
+        use neurosym_nets::predictor::CvPredictor;
+        let cfg = WindowConfig::sgan(12);
+        let scene = EthUcyScene::Zara1;
+        let set = WindowSet::eth_ucy(&data_root(None), scene, Split::Test, cfg)?;
+        let windows = &set.windows[..40];
+        let cv =
+            CvPredictor::new(0.4, 8, 12).with_model(ConstantVelocity::tuned(Protocol::Scene, 12));
+        let (seed, stream) = (7, scene as u64);
+        let (mut ade, mut fde, mut agents) = (0.0, 0.0, 0usize);
+        for (i, w) in windows.iter().enumerate() {
+            let pred = predict_window(&cv, w, &cfg, 20, window_seed(seed, stream, i))?;
+            let m = window_metrics(w, &pred, &cfg);
+            assert_eq!((m.n_windows, m.n_agents), (1, w.num_agents()));
+            ade += m.ade * m.n_agents as f64;
+            fde += m.fde * m.n_agents as f64;
+            agents += m.n_agents;
+        }
+        let all = evaluate_windows(&cv, windows, &cfg, 20, Protocol::Scene, seed, stream)?;
+        assert_eq!(all.n_agents, agents);
+        assert!(
+            (ade / agents as f64 - all.ade).abs() < 1e-12,
+            "{} vs {}",
+            ade / agents as f64,
+            all.ade
+        );
+        assert!((fde / agents as f64 - all.fde).abs() < 1e-12);
+        Ok(())
+    }
+
+    /// A panel grid of `cv` on two windows is a PNG of two panels' size.
+    #[test]
+    fn writes_a_png_of_the_grid_size() -> Result<()> {
+        let dir = tempfile::tempdir()?;
+        let out = dir.path().join("p.png");
+        let args = PlotArgs {
+            models: vec!["cv".into(), "cv".into()],
+            dataset: "zara1".into(),
+            pred_len: 12,
+            windows: 2,
+            min_agents: 2,
+            max_agents: 5,
+            samples: 5,
+            seed: 0,
+            panel: 300,
+            out: out.clone(),
+            data_root: None,
+        };
+        run(&args)?;
+        let bytes = std::fs::read(&out)?;
+        assert_eq!(&bytes[1..4], b"PNG");
+        // IHDR: width and height, big-endian, at bytes 16..24.
+        let be = |b: &[u8]| u32::from_be_bytes([b[0], b[1], b[2], b[3]]);
+        assert_eq!((be(&bytes[16..20]), be(&bytes[20..24])), (600, 600));
+        Ok(())
     }
 }
