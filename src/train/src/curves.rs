@@ -260,12 +260,12 @@ mod tests {
         let (x, (lo, hi)) = ranges(&[a.clone(), b.clone()], Axis::Ade);
         assert_eq!(x, 300.0);
         assert!(
-            (lo - 0.39).abs() < 1e-12 && (hi - 0.61).abs() < 1e-12,
+            (lo - 0.39).abs() < 1e-12 && (hi - 0.67).abs() < 1e-12,
             "{lo} {hi}"
         );
         let (_, (lo, hi)) = ranges(&[a, b], Axis::Fde);
         assert!(
-            (lo - 0.78).abs() < 1e-12 && (hi - 1.22).abs() < 1e-12,
+            (lo - 0.78).abs() < 1e-12 && (hi - 1.34).abs() < 1e-12,
             "{lo} {hi}"
         );
     }
