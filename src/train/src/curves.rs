@@ -99,7 +99,7 @@ pub fn run(args: &CurvesArgs) -> Result<()> {
         .collect::<Result<Vec<_>>>()?;
     plot_text::register()?;
     draw_curves(&curves, args.metric, (args.width, args.height), &args.out)?;
-    eprintln!("wrote {} ({} runs)", args.out.display(), curves.len());
+    eprintln!("wrote {} (runs: {})", args.out.display(), curves.len());
     Ok(())
 }
 
