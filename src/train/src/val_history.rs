@@ -6,7 +6,7 @@
 //! best-of-K `ade_k`/`fde_k` (scene protocol, the early-stopping criterion). DA-RNN records hold
 //! `val.ade`/`val.fde` of its one deterministic forecast, which is also its best of K.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use clap::ValueEnum;
 use neurosym_nets::model_file::{MANIFEST_KEY, ModelFileError, read_metadata};
@@ -35,14 +35,9 @@ pub struct ValPoint {
 /// Why a model file's history could not be read.
 #[derive(Debug, thiserror::Error)]
 pub enum HistoryError {
-    /// The file is not a readable model file.
-    #[error("{}: {source}", path.display())]
-    ModelFile {
-        /// The file.
-        path: PathBuf,
-        /// The reason.
-        source: ModelFileError,
-    },
+    /// The file is not a readable model file (the reason is the source).
+    #[error("not a readable model file")]
+    ModelFile(#[from] ModelFileError),
     /// The manifest is not JSON.
     #[error("malformed manifest: {0}")]
     BadManifest(String),
@@ -90,20 +85,14 @@ struct Deterministic {
 
 /// Reads the validation history of the model file at `path`.
 pub fn read_history(path: &Path, metric: CurveMetric) -> Result<Vec<ValPoint>, HistoryError> {
-    let model_file = |source| HistoryError::ModelFile {
+    let bytes = std::fs::read(path).map_err(|source| ModelFileError::Io {
         path: path.to_path_buf(),
         source,
-    };
-    let bytes = std::fs::read(path).map_err(|source| {
-        model_file(ModelFileError::Io {
-            path: path.to_path_buf(),
-            source,
-        })
     })?;
-    let meta = read_metadata(&bytes).map_err(model_file)?;
+    let meta = read_metadata(&bytes)?;
     let json = meta
         .get(MANIFEST_KEY)
-        .ok_or_else(|| model_file(ModelFileError::MissingManifest))?;
+        .ok_or(ModelFileError::MissingManifest)?;
     let manifest: serde_json::Value =
         serde_json::from_str(json).map_err(|e| HistoryError::BadManifest(e.to_string()))?;
     history_from_manifest(&manifest, metric)
@@ -272,7 +261,10 @@ mod tests {
             }]
         );
         let missing = read_history(&dir.path().join("nope.safetensors"), CurveMetric::OneSample);
-        assert!(matches!(missing, Err(HistoryError::ModelFile { .. })));
+        assert!(matches!(
+            missing,
+            Err(HistoryError::ModelFile(ModelFileError::Io { .. }))
+        ));
         Ok(())
     }
 }
