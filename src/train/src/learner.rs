@@ -51,6 +51,11 @@ pub trait Trainable {
     /// Validates after `iteration` iterations (in epoch `epoch`); `last` is the last step's losses.
     fn validate(&mut self, iteration: u64, epoch: u64, last: &Self::Losses)
     -> Result<Self::Record>;
+    /// Whether the run should end now, after a validation (early stopping); the model file is
+    /// written as if the budget were spent. Never, unless the family says so.
+    fn stop_early(&self) -> bool {
+        false
+    }
     /// The progress bar's message for a validation record.
     fn progress_message(record: &Self::Record) -> String;
     /// The checkpoint's tensors and the family's metadata.
@@ -117,6 +122,10 @@ pub fn train<T: Trainable>(mut t: T, rng: Rng, args: &RunArgs) -> Result<TrainOu
             bar.set_message(T::progress_message(&record));
             writeln!(run.log, "{}", serde_json::to_string(&record)?)?;
             meta.history.push(record);
+            if t.stop_early() {
+                writeln!(run.log, "stopped early at iteration {}", meta.iteration)?;
+                break;
+            }
         }
         if due(meta.iteration, args.checkpoint_every, iterations) {
             meta.rng = rng.state();
@@ -129,14 +138,15 @@ pub fn train<T: Trainable>(mut t: T, rng: Rng, args: &RunArgs) -> Result<TrainOu
     }
     bar.finish();
     let seconds = clock.seconds();
+    let done = meta.iteration;
     writeln!(
         run.log,
-        "trained {iterations} iterations in {seconds:.1} s ({:.4} s/iteration)",
-        seconds / iterations as f64
+        "trained {done} iterations in {seconds:.1} s ({:.4} s/iteration)",
+        seconds / done.max(1) as f64
     )?;
     let finished = FinishedRun {
         name: model_name(&args.out),
-        iterations,
+        iterations: done,
         seconds,
         created_at: unix_now(),
         history: &meta.history,

@@ -10,7 +10,11 @@
 //!   initial value of a trainable bias (the same function at initialisation).
 //!
 //! Variables are drawn in name order.
+//!
+//! A displacement model ([`super::Encoding::Displacement`]) then sets its output layer
+//! (`dec.head.v.*`) to 0 ([`zero_output_layer`]): its forecast starts as exactly the prior.
 
+use candle_core::Tensor;
 use candle_nn::VarMap;
 use neurosym_core::rng::Rng;
 
@@ -52,4 +56,23 @@ pub fn tf_init(varmap: &VarMap, rng: &mut Rng) -> Result<()> {
             },
         )
     })
+}
+
+/// The output layer's variables.
+const OUTPUT_LAYER: [&str; 2] = ["dec.head.v.weight", "dec.head.v.bias"];
+
+/// Sets the output layer (`dec.head.v.weight`, `dec.head.v.bias`) to 0, so that the network's
+/// output is exactly its prior.
+pub fn zero_output_layer(varmap: &VarMap) -> Result<()> {
+    let data = varmap
+        .data()
+        .lock()
+        .map_err(|_| Error::Config("varmap lock poisoned".into()))?;
+    for name in OUTPUT_LAYER {
+        let var = data
+            .get(name)
+            .ok_or_else(|| Error::Config(format!("no variable {name}")))?;
+        var.set(&Tensor::zeros_like(var.as_tensor())?)?;
+    }
+    Ok(())
 }

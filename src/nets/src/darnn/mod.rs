@@ -4,16 +4,20 @@
 //! - [`DarnnConfig`]: sizes and switches (input attention, alpha scaling), serialised in manifests.
 //! - [`model::Darnn`]: the network, all weights shared across steps; shapes at every step in its docs.
 //! - [`init`]: TensorFlow's default initialisation (Glorot-uniform kernels, zero biases, forget bias 1),
-//!   drawn from the run's seeded RNG.
+//!   drawn from the run's seeded RNG; a zero output layer for displacement models.
+//! - [`encoding`]: absolute targets (the paper's) or displacements from the centre's last observed
+//!   position, normalised, added to a constant-velocity or zero-motion prior.
 //! - [`predictor::DarnnPredictor`]: a DA-RNN model file as a [`crate::predictor::Predictor`]: one
 //!   cluster per agent of the snapshot, static objects included.
 
+pub mod encoding;
 pub mod init;
 pub mod model;
 pub mod predictor;
 
 use serde::{Deserialize, Serialize};
 
+pub use encoding::{Encoding, Prior};
 pub use model::{Darnn, DarnnBatch, DarnnOutput};
 pub use predictor::DarnnPredictor;
 
@@ -40,10 +44,14 @@ pub struct DarnnConfig {
     pub radius: f64,
     /// The static key objects the model was trained with (used when a scene brings none).
     pub static_objects: Vec<[f64; 2]>,
+    /// Inputs and outputs: absolute (the paper's; model files without the field) or displacements.
+    #[serde(default)]
+    pub encoding: Encoding,
 }
 
 impl DarnnConfig {
-    /// The spec's model: n* 27, T 5, m = p = 256, input attention on, radius 3.7 m, no objects.
+    /// The spec's model: n* 27, T 5, m = p = 256, input attention on, radius 3.7 m, no objects,
+    /// absolute coordinates.
     pub fn spec(pred_len: usize, alpha_scaling: bool) -> Self {
         Self {
             n_star: 27,
@@ -55,6 +63,7 @@ impl DarnnConfig {
             alpha_scaling,
             radius: 3.7,
             static_objects: Vec::new(),
+            encoding: Encoding::Absolute,
         }
     }
 
@@ -63,7 +72,8 @@ impl DarnnConfig {
         2 * self.n_star
     }
 
-    /// Checks sizes (all ≥ 1, T ≥ 2) and that alpha scaling has an input attention to scale.
+    /// Checks sizes (all ≥ 1, T ≥ 2), that alpha scaling has an input attention to scale, and the
+    /// encoding's scales.
     pub fn validate(&self) -> Result<()> {
         if self.n_star == 0
             || self.obs_len < 2
@@ -84,6 +94,6 @@ impl DarnnConfig {
         if !(self.radius.is_finite() && self.radius > 0.0) {
             return Err(Error::Config(format!("radius {} must be > 0", self.radius)));
         }
-        Ok(())
+        self.encoding.validate()
     }
 }

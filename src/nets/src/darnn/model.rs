@@ -13,6 +13,8 @@
 //! Decoder: (d, s) = 0; for t = 1..T-1: ctx = TempAttn(d, s); (d, s) = LSTM_dec((d, s), Input(y_t, ctx))
 //!   ctx = TempAttn(d, s); yhat_1 = Head(d, ctx)
 //!   for k = 1..H-1: (d, s) = LSTM_dec((d, s), Input(yhat_k, ctx)); ctx = TempAttn(d, s); yhat_{k+1} = Head(d, ctx)
+//! With a prior (displacement encoding, [`super::encoding`]): yhat_k = prior_k + Head(d, ctx), and
+//! the rollout feeds back that sum.
 //! ```
 //!
 //! Layer sizes (as the TF original, §8.3): W_e (2m → T, bias), U_e (T → T, no bias), v_e (T → 1,
@@ -30,6 +32,7 @@ use candle_nn::{Linear, Module, VarBuilder};
 use neurosym_core::cluster::ClusterWindow;
 
 use super::DarnnConfig;
+use super::encoding::{EncodedWindow, prior_tensor};
 use crate::sgan::lstm::Lstm;
 use crate::{Error, Result};
 
@@ -37,7 +40,7 @@ use crate::{Error, Result};
 /// in f32.
 const MASKED_SCORE: f64 = -1e9;
 
-/// The inputs of a batch.
+/// The inputs of a batch, in the network's units ([`super::Encoding`]).
 #[derive(Debug, Clone)]
 pub struct DarnnBatch {
     /// Series, (B, N, T).
@@ -50,10 +53,14 @@ pub struct DarnnBatch {
     pub y_hist: Tensor,
     /// Targets, (B, H, 2), when the windows have them.
     pub target: Option<Tensor>,
+    /// The prior the decoder's output is added to, (B, H, 2) at the model's H; `None`: the output
+    /// is the prediction (absolute encoding).
+    pub prior: Option<Tensor>,
 }
 
 impl DarnnBatch {
-    /// Stacks windows cut for `cfg` (N series, T frames; targets if every window has H of them).
+    /// Stacks windows cut for `cfg` (N series, T frames; targets if every window has H of them),
+    /// encoded as `cfg.encoding` says.
     pub fn from_windows(
         windows: &[&ClusterWindow],
         cfg: &DarnnConfig,
@@ -65,6 +72,7 @@ impl DarnnBatch {
                 || w.alpha.len() != n * t
                 || w.mask.len() != n
                 || w.y_hist.len() != (t - 1) * 2
+                || w.observed.len() != t
             {
                 return Err(Error::Input(format!(
                     "window of centre {} at {} does not fit N {n}, T {t}",
@@ -72,20 +80,28 @@ impl DarnnBatch {
                 )));
             }
         }
-        let cat = |f: &dyn Fn(&ClusterWindow) -> &[f32]| -> Vec<f32> {
+        let encoded = windows
+            .iter()
+            .map(|w| cfg.encoding.encode(w, h))
+            .collect::<Result<Vec<EncodedWindow>>>()?;
+        let cat = |f: &dyn Fn(&EncodedWindow) -> &[f32]| -> Vec<f32> {
+            encoded.iter().flat_map(|w| f(w).iter().copied()).collect()
+        };
+        let raw = |f: &dyn Fn(&ClusterWindow) -> &[f32]| -> Vec<f32> {
             windows.iter().flat_map(|w| f(w).iter().copied()).collect()
         };
-        let target = if windows.iter().all(|w| w.target.len() == h * 2) && b > 0 {
+        let target = if encoded.iter().all(|w| w.target.len() == h * 2) && b > 0 {
             Some(Tensor::from_vec(cat(&|w| &w.target), (b, h, 2), dev)?)
         } else {
             None
         };
         Ok(Self {
             x: Tensor::from_vec(cat(&|w| &w.x), (b, n, t), dev)?,
-            alpha: Tensor::from_vec(cat(&|w| &w.alpha), (b, n, t), dev)?,
-            mask: Tensor::from_vec(cat(&|w| &w.mask), (b, n), dev)?,
+            alpha: Tensor::from_vec(raw(&|w| &w.alpha), (b, n, t), dev)?,
+            mask: Tensor::from_vec(raw(&|w| &w.mask), (b, n), dev)?,
             y_hist: Tensor::from_vec(cat(&|w| &w.y_hist), (b, t - 1, 2), dev)?,
             target,
+            prior: prior_tensor(&encoded, h, dev)?,
         })
     }
 }
@@ -193,6 +209,17 @@ impl Darnn {
         }
         let (m, p) = (cfg.enc_hidden, cfg.dec_hidden);
         let dev = batch.x.device();
+        // The prior of each step, (B, 2), added to the head's output.
+        let prior_at = |k: usize| -> Result<Option<Tensor>> {
+            match &batch.prior {
+                Some(pr) if k < pr.dim(1)? => Ok(Some(pr.narrow(1, k, 1)?.squeeze(1)?)),
+                Some(_) => Err(Error::Input(format!(
+                    "horizon {horizon} is longer than the prior's {} steps",
+                    cfg.pred_len
+                ))),
+                None => Ok(None),
+            }
+        };
 
         // ---- Encoder with input attention.
         let enc = self.enc_lstm.cell()?;
@@ -276,17 +303,22 @@ impl Darnn {
         }
         let mut ctx = attend(&d, &ds)?;
         // Head([d; ctx]): (B, p + m) -> (B, p) -> (B, 2)
-        let head = |d: &Tensor, ctx: &Tensor| -> Result<Tensor> {
+        // (+ prior_k: (B, 2) when the encoding has one)
+        let head = |d: &Tensor, ctx: &Tensor, k: usize| -> Result<Tensor> {
             let z = self.head_w.forward(&Tensor::cat(&[&d.t()?, ctx], 1)?)?;
-            Ok(self.head_v.forward(&z)?)
+            let out = self.head_v.forward(&z)?;
+            Ok(match prior_at(k)? {
+                Some(pr) => (pr + out)?,
+                None => out,
+            })
         };
-        let mut yhat = head(&d, &ctx)?;
+        let mut yhat = head(&d, &ctx, 0)?;
         let mut outputs = vec![yhat.clone()];
-        for _ in 1..horizon {
+        for k in 1..horizon {
             let inp = self.input.forward(&Tensor::cat(&[&yhat, &ctx], 1)?)?;
             (d, ds) = dec.step(&dec.input_gates(&inp)?, &d, &ds)?;
             ctx = attend(&d, &ds)?;
-            yhat = head(&d, &ctx)?;
+            yhat = head(&d, &ctx, k)?;
             outputs.push(yhat.clone());
         }
         // H × (B, 2) -> (B, H, 2)
@@ -317,6 +349,7 @@ mod tests {
             alpha_scaling: alpha,
             radius: 3.7,
             static_objects: vec![],
+            encoding: super::super::Encoding::Absolute,
         }
     }
 
@@ -352,6 +385,7 @@ mod tests {
             mask: Tensor::from_vec(mask, (b, n), &dev)?,
             y_hist: Tensor::from_vec(y, (b, t - 1, 2), &dev)?,
             target: None,
+            prior: None,
         })
     }
 

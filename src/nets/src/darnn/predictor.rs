@@ -23,13 +23,11 @@ use neurosym_core::cluster::{
 use neurosym_core::qtc::QtcConfig;
 use neurosym_core::track::Point;
 
-use super::{Darnn, DarnnBatch, DarnnConfig};
+use super::encoding::predict_windows;
+use super::{Darnn, DarnnConfig};
 use crate::model_file::{Manifest, ModelFileError};
 use crate::predictor::{Architecture, ModelSpec, PredictJob, Prediction, Predictor, check_job};
 use crate::{Error, Result};
-
-/// Clusters per forward.
-const CHUNK: usize = 512;
 
 /// A DA-RNN ready to serve.
 #[derive(Debug)]
@@ -122,15 +120,10 @@ impl DarnnPredictor {
         &self.net
     }
 
-    /// Predicts the centres of already cut windows: `(windows.len(), horizon, 2)` values, row-major.
+    /// Predicts the centres of already cut windows in metres: `(windows.len(), horizon, 2)` values,
+    /// row-major.
     pub fn predict_windows(&self, windows: &[&ClusterWindow], horizon: usize) -> Result<Vec<f32>> {
-        let mut out = Vec::with_capacity(windows.len() * horizon * 2);
-        for chunk in windows.chunks(CHUNK) {
-            let b = DarnnBatch::from_windows(chunk, self.net.config(), &self.device)?;
-            let pred = self.net.forward(&b, horizon)?.pred;
-            out.extend(pred.flatten_all()?.to_vec1::<f32>()?);
-        }
-        Ok(out)
+        predict_windows(&self.net, windows, horizon, &self.device)
     }
 }
 
@@ -197,6 +190,7 @@ impl Predictor for DarnnPredictor {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::darnn::DarnnBatch;
     use crate::darnn::init::tf_init;
     use crate::loader::predictor_from_bytes;
     use crate::model_file::{AlphaMode, FORMAT_VERSION, QtcSettings, write_model_file};
@@ -216,6 +210,7 @@ mod tests {
             alpha_scaling: true,
             radius: 3.7,
             static_objects: vec![[1.0, 1.0], [40.0, 0.0]],
+            encoding: crate::darnn::Encoding::Absolute,
         }
     }
 

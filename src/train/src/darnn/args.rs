@@ -28,6 +28,47 @@ impl DarnnArch {
     }
 }
 
+/// What the network regresses (`--targets`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DarnnTargets {
+    /// Displacements from the centre's last observed position, normalised with train-split
+    /// scales, added to the `--prior` (docs/darnn.md §7).
+    Displacement,
+    /// Absolute robot-frame positions, raw metres (the paper's, spec §8.6).
+    Absolute,
+}
+
+/// The prior a displacement model's output is added to (`--prior`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DarnnPrior {
+    /// Constant velocity.
+    Cv,
+    /// No motion.
+    Zero,
+}
+
+/// The training loss (`--loss`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DarnnLoss {
+    /// Mean squared error over (B, H, 2) (the spec's).
+    Mse,
+    /// Mean Euclidean distance over (B, H) (ADE), √(dx² + dy² + 1e-6) so the gradient stays finite.
+    Ade,
+}
+
+/// The validation metric early stopping minimises (`--select-on`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SelectOn {
+    /// Val RMSE.
+    Rmse,
+    /// Val ADE.
+    Ade,
+}
+
 /// Arguments of `neurosym-train train darnn` (docs/darnn.md).
 #[derive(Debug, Clone, Args, Serialize)]
 pub struct DarnnArgs {
@@ -61,6 +102,22 @@ pub struct DarnnArgs {
     /// Encoder and decoder hidden size (m = p).
     #[arg(long, default_value_t = 256)]
     pub hidden: usize,
+    /// What the network regresses.
+    #[arg(long, value_enum, default_value_t = DarnnTargets::Displacement)]
+    pub targets: DarnnTargets,
+    /// The prior of `--targets displacement`.
+    #[arg(long, value_enum, default_value_t = DarnnPrior::Cv)]
+    pub prior: DarnnPrior,
+    /// The training loss.
+    #[arg(long, value_enum, default_value_t = DarnnLoss::Mse)]
+    pub loss: DarnnLoss,
+    /// Early stopping: end the run after this many validations without a lower `--select-on`
+    /// metric, and write the weights of the best validation; 0 = off (the file holds the last state).
+    #[arg(long, default_value_t = 0)]
+    pub patience: u64,
+    /// The val metric of early stopping.
+    #[arg(long, value_enum, default_value_t = SelectOn::Rmse)]
+    pub select_on: SelectOn,
     /// The ablation without input attention (the encoder reads the raw series).
     #[arg(long)]
     pub no_input_attention: bool,

@@ -2,7 +2,10 @@
 //! MSE over (B, H, 2), two Adams (encoder `enc.*`, decoder `dec.*` variables) with
 //! lr = lr0 · decay^⌊step / decay_every⌋ (staircase, per batch) and global-norm clipping per group,
 //! batch 5 with the epoch's short last batch dropped, 80 epochs, TensorFlow's default init from the
-//! run's seeded RNG. The model file holds the last state (as the SGAN family's).
+//! run's seeded RNG. With `--targets displacement` (the default) the inputs and outputs are the
+//! [`Encoding::Displacement`] fitted on the training windows and the output layer starts at 0 (an
+//! untrained model forecasts its prior). The model file holds the last state (as the SGAN
+//! family's), or with `--patience` the state of the best validation RMSE (early stopping).
 
 use std::collections::{BTreeMap, HashMap};
 use std::io::Write;
@@ -15,8 +18,9 @@ use neurosym_core::dataset::data_root;
 use neurosym_core::metrics::MetricSummary;
 use neurosym_core::qtc::QtcConfig;
 use neurosym_core::rng::Rng;
-use neurosym_nets::darnn::init::tf_init;
-use neurosym_nets::darnn::{Darnn, DarnnBatch, DarnnConfig, DarnnPredictor};
+use neurosym_nets::darnn::encoding::predict_windows;
+use neurosym_nets::darnn::init::{tf_init, zero_output_layer};
+use neurosym_nets::darnn::{Darnn, DarnnBatch, DarnnConfig, DarnnPredictor, Encoding, Prior};
 use neurosym_nets::loader::predictor_from_bytes;
 use neurosym_nets::model_file::{
     AlphaMode, FORMAT_VERSION, Manifest, QtcSettings, TrainingInfo, parse_model_file,
@@ -25,14 +29,14 @@ use neurosym_nets::optim::{Adam, AdamConfig};
 use neurosym_nets::predictor::Architecture;
 use serde::{Deserialize, Serialize};
 
-use super::args::DarnnArgs;
+use super::args::{DarnnArgs, DarnnLoss, DarnnPrior, DarnnTargets, SelectOn};
 use super::{CafeData, DarnnMetrics, JRDB_CAFE, cafe_objects, load_cafe, metrics};
 use crate::batch::Loader;
 use crate::checkpoint::{named_vars, restore_vars, tensors_with_prefix};
 use crate::learner::{FinishedRun, Trainable, source_revision};
 
-/// Windows per forward when evaluating.
-const EVAL_CHUNK: usize = 512;
+/// Added under the square root of the ADE loss (network units²), so its gradient stays finite.
+const ADE_EPS: f64 = 1e-6;
 
 /// One validation record.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -63,6 +67,18 @@ pub struct StepLosses {
 pub struct DarnnMeta {
     opt_enc_steps: u64,
     opt_dec_steps: u64,
+    /// Early stopping's state (its weights are the checkpoint's `best.` tensors).
+    #[serde(default)]
+    early: EarlyStop,
+}
+
+/// Early stopping: the best validation so far and the validations since.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+struct EarlyStop {
+    /// Iteration and val metric (`--select-on`) of the best validation.
+    best: Option<(u64, f64)>,
+    /// Validations since the best one.
+    stale: u64,
 }
 
 /// A DA-RNN run: arguments, café windows, network and optimisers.
@@ -77,10 +93,28 @@ pub struct DarnnTrainer {
     net: Darnn,
     opt_enc: Adam,
     opt_dec: Adam,
+    early: EarlyStop,
+    /// The weights of the best validation (with `--patience`).
+    best: HashMap<String, Tensor>,
 }
 
-/// The model configuration of a run.
-pub fn model_config(args: &DarnnArgs) -> Result<DarnnConfig> {
+/// The encoding of a run: the paper's absolute coordinates, or displacements with the scales of
+/// the training windows.
+fn encoding(args: &DarnnArgs, train: &[ClusterWindow]) -> Result<Encoding> {
+    Ok(match args.targets {
+        DarnnTargets::Absolute => Encoding::Absolute,
+        DarnnTargets::Displacement => Encoding::fit(
+            train,
+            match args.prior {
+                DarnnPrior::Cv => Prior::Cv,
+                DarnnPrior::Zero => Prior::Zero,
+            },
+        )?,
+    })
+}
+
+/// The model configuration of a run (`encoding` from [`encoding`]).
+pub fn model_config(args: &DarnnArgs, encoding: Encoding) -> Result<DarnnConfig> {
     let cfg = DarnnConfig {
         n_star: args.n_star,
         obs_len: args.obs_len,
@@ -91,19 +125,10 @@ pub fn model_config(args: &DarnnArgs) -> Result<DarnnConfig> {
         alpha_scaling: args.arch.architecture() == Architecture::NeurosymDarnn,
         radius: args.radius,
         static_objects: cafe_objects(),
+        encoding,
     };
     cfg.validate()?;
     Ok(cfg)
-}
-
-/// Predictions of `net` for `windows`, (windows, H, 2) row-major.
-pub fn predict(net: &Darnn, windows: &[&ClusterWindow], h: usize) -> Result<Vec<f32>> {
-    let mut out = Vec::with_capacity(windows.len() * h * 2);
-    for chunk in windows.chunks(EVAL_CHUNK) {
-        let b = DarnnBatch::from_windows(chunk, net.config(), &Device::Cpu)?;
-        out.extend(net.forward(&b, h)?.pred.flatten_all()?.to_vec1::<f32>()?);
-    }
-    Ok(out)
 }
 
 /// A full batch: the loader's short last batch of an epoch is dropped (TF `drop_remainder`).
@@ -131,13 +156,13 @@ fn check_args(args: &DarnnArgs) -> Result<()> {
 }
 
 /// The café windows of a run, at most `--max-windows` per split.
-fn load_data(args: &DarnnArgs, cfg: &DarnnConfig, qtc: &QtcConfig) -> Result<CafeData> {
+fn load_data(args: &DarnnArgs, qtc: &QtcConfig) -> Result<CafeData> {
     let root = data_root(args.run.data_root.as_deref());
     let cluster = ClusterConfig {
-        radius: cfg.radius,
-        n_star: cfg.n_star,
+        radius: args.radius,
+        n_star: args.n_star,
     };
-    let mut data = load_cafe(&root, cluster, qtc, cfg.obs_len, cfg.pred_len)?;
+    let mut data = load_cafe(&root, cluster, qtc, args.obs_len, args.pred_len)?;
     if let Some(m) = args.run.max_windows {
         data.splits.train.truncate(m);
         data.splits.val.truncate(m);
@@ -155,9 +180,9 @@ impl DarnnTrainer {
     /// run's RNG, which then goes on to the training loop).
     pub fn new(args: &DarnnArgs, rng: &mut Rng) -> Result<Self> {
         check_args(args)?;
-        let cfg = model_config(args)?;
         let qtc = args.qtc.config()?;
-        let data = load_data(args, &cfg, &qtc)?;
+        let data = load_data(args, &qtc)?;
+        let cfg = model_config(args, encoding(args, &data.splits.train)?)?;
         let per_epoch = (data.splits.train.len() / args.batch_size).max(1) as u64;
         let iterations = args
             .run
@@ -167,6 +192,9 @@ impl DarnnTrainer {
         let vm = VarMap::new();
         let net = Darnn::new(&cfg, VarBuilder::from_varmap(&vm, DType::F32, &Device::Cpu))?;
         tf_init(&vm, rng)?;
+        if cfg.encoding != Encoding::Absolute {
+            zero_output_layer(&vm)?;
+        }
         let adam = AdamConfig {
             lr: args.lr,
             ..AdamConfig::default()
@@ -184,7 +212,45 @@ impl DarnnTrainer {
             net,
             opt_enc,
             opt_dec,
+            early: EarlyStop::default(),
+            best: HashMap::new(),
         })
+    }
+
+    /// Records a validation for early stopping (with `--patience`): a new best `--select-on`
+    /// metric keeps a copy of the weights.
+    fn track_best(&mut self, iteration: u64, val: &DarnnMetrics) -> Result<()> {
+        if self.args.patience == 0 {
+            return Ok(());
+        }
+        let score = match self.args.select_on {
+            SelectOn::Rmse => val.rmse,
+            SelectOn::Ade => val.ade,
+        };
+        if self.early.best.is_none_or(|(_, b)| score < b) {
+            self.early = EarlyStop {
+                best: Some((iteration, score)),
+                stale: 0,
+            };
+            self.best = named_vars(&self.vm, "")?
+                .iter()
+                .map(|(k, v)| Ok((k.clone(), v.as_tensor().copy()?)))
+                .collect::<Result<_>>()?;
+        } else {
+            self.early.stale += 1;
+        }
+        Ok(())
+    }
+
+    /// What the model file holds, for the recipe.
+    fn final_state(&self) -> String {
+        match self.early.best {
+            Some((it, score)) if self.args.patience > 0 => format!(
+                "best val {:?} {score:.4} at iteration {it} (patience {} validations)",
+                self.args.select_on, self.args.patience
+            ),
+            _ => "last".into(),
+        }
     }
 
     /// The staircase learning rate of iteration `iteration`.
@@ -208,7 +274,13 @@ impl DarnnTrainer {
                 "optimiser",
                 serde_json::json!("two Adams (enc., dec.), torch semantics, no weight decay"),
             ),
-            ("loss", serde_json::json!("MSE over (B, H, 2)")),
+            (
+                "loss",
+                serde_json::json!(match a.loss {
+                    DarnnLoss::Mse => "MSE over (B, H, 2)",
+                    DarnnLoss::Ade => "mean Euclidean distance over (B, H), eps 1e-6",
+                }),
+            ),
             (
                 "init",
                 serde_json::json!(
@@ -221,7 +293,9 @@ impl DarnnTrainer {
                     "chronological per cluster: first 80 % train, next 10 % val, last 10 % test"
                 ),
             ),
-            ("final_state", serde_json::json!("last")),
+            ("final_state", serde_json::json!(self.final_state())),
+            ("targets", serde_json::to_value(a.targets)?),
+            ("encoding", serde_json::to_value(self.cfg.encoding)?),
             ("val_history", serde_json::to_value(history)?),
         ] {
             recipe.insert(k.to_string(), v);
@@ -293,7 +367,12 @@ impl Trainable for DarnnTrainer {
             .context("training windows without targets")?;
         // (B, H, 2) -> MSE
         let pred = self.net.forward(&b, self.cfg.pred_len)?.pred;
-        let loss = (pred - target)?.sqr()?.mean_all()?;
+        let sq = (pred - target)?.sqr()?;
+        let loss = match self.args.loss {
+            DarnnLoss::Mse => sq.mean_all()?,
+            // (B, H, 2) -> (B, H) distances -> mean
+            DarnnLoss::Ade => (sq.sum(2)? + ADE_EPS)?.sqrt()?.mean_all()?,
+        };
         let train_loss = loss.to_scalar::<f32>()? as f64;
         ensure!(
             train_loss.is_finite(),
@@ -310,7 +389,8 @@ impl Trainable for DarnnTrainer {
     fn validate(&mut self, iteration: u64, epoch: u64, last: &StepLosses) -> Result<ValRecord> {
         let h = self.cfg.pred_len;
         let val: Vec<&ClusterWindow> = self.data.splits.val.iter().collect();
-        let val = metrics(&predict(&self.net, &val, h)?, &val, h)?;
+        let val = metrics(&predict_windows(&self.net, &val, h, &Device::Cpu)?, &val, h)?;
+        self.track_best(iteration, &val)?;
         Ok(ValRecord {
             iteration,
             epoch,
@@ -318,6 +398,10 @@ impl Trainable for DarnnTrainer {
             train_loss: last.train_loss,
             val,
         })
+    }
+
+    fn stop_early(&self) -> bool {
+        self.args.patience > 0 && self.early.stale >= self.args.patience
     }
 
     fn progress_message(record: &ValRecord) -> String {
@@ -328,9 +412,15 @@ impl Trainable for DarnnTrainer {
         let mut all = tensors_with_prefix(&named_vars(&self.vm, "")?, "var.");
         all.extend(self.opt_enc.state_tensors("opt_enc."));
         all.extend(self.opt_dec.state_tensors("opt_dec."));
+        all.extend(
+            self.best
+                .iter()
+                .map(|(k, v)| (format!("best.{k}"), v.clone())),
+        );
         let meta = DarnnMeta {
             opt_enc_steps: self.opt_enc.steps(),
             opt_dec_steps: self.opt_dec.steps(),
+            early: self.early.clone(),
         };
         Ok((all, meta))
     }
@@ -341,6 +431,11 @@ impl Trainable for DarnnTrainer {
             .load_state("opt_enc.", tensors, meta.opt_enc_steps)?;
         self.opt_dec
             .load_state("opt_dec.", tensors, meta.opt_dec_steps)?;
+        self.early = meta.early.clone();
+        self.best = tensors
+            .iter()
+            .filter_map(|(k, v)| Some((k.strip_prefix("best.")?.to_string(), v.clone())))
+            .collect();
         Ok(())
     }
 
@@ -381,7 +476,11 @@ impl Trainable for DarnnTrainer {
             created_at: run.created_at,
             source_revision: source_revision(),
         };
-        let tensors = tensors_with_prefix(&named_vars(&self.vm, "")?, "");
+        let tensors = if self.args.patience > 0 && !self.best.is_empty() {
+            self.best.clone()
+        } else {
+            tensors_with_prefix(&named_vars(&self.vm, "")?, "")
+        };
         Ok((manifest, tensors))
     }
 
