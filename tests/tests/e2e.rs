@@ -4,6 +4,7 @@
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
 mod control;
+mod darnn;
 mod data;
 mod errors;
 mod overload;

@@ -65,6 +65,8 @@ fn early_stopping_keeps_the_best_validation_and_resumes() -> TestResult {
         "40",
         "--lr",
         "0.05",
+        "--targets",
+        "displacement",
     ];
     let full = dir.path().join("full.safetensors");
     run_ok(train_cmd_with(&flags, &full))?;
@@ -104,7 +106,15 @@ fn early_stopping_keeps_the_best_validation_and_resumes() -> TestResult {
 fn the_papers_absolute_targets_stay_available() -> TestResult {
     let dir = tempfile::tempdir()?;
     let out = dir.path().join("abs.safetensors");
-    run_ok(train_cmd_with(&["--targets", "absolute"], &out))?;
+    let flags = [
+        "--iterations",
+        "4",
+        "--val-every",
+        "2",
+        "--targets",
+        "absolute",
+    ];
+    run_ok(train_cmd_with(&flags, &out))?;
     let m = manifest(&out)?;
     assert_eq!(m["config"]["encoding"]["kind"], "absolute");
     let report = eval_json(&["--dataset", "jrdb-cafe", "--pred-len", "8"], &out)?;

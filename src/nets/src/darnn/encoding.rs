@@ -158,7 +158,7 @@ impl Encoding {
         let v = Self::velocity(prior, v);
         let n = w.mask.len();
         let t = w.observed.len();
-        if n % 2 != 0 || w.x.len() != n * t {
+        if !n.is_multiple_of(2) || w.x.len() != n * t {
             return Err(Error::Input(format!(
                 "window of centre {} does not fit {n} series x {t} frames",
                 w.centre_id
@@ -358,7 +358,7 @@ mod tests {
             input_scale,
             output_scale,
             ..
-        } = Encoding::fit(&[w.clone()], Prior::Cv)?
+        } = Encoding::fit(std::slice::from_ref(&w), Prior::Cv)?
         else {
             return Err(Error::Config("not a displacement encoding".into()));
         };

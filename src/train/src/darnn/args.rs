@@ -102,8 +102,9 @@ pub struct DarnnArgs {
     /// Encoder and decoder hidden size (m = p).
     #[arg(long, default_value_t = 256)]
     pub hidden: usize,
-    /// What the network regresses.
-    #[arg(long, value_enum, default_value_t = DarnnTargets::Displacement)]
+    /// What the network regresses (default: the spec's absolute positions, so every default is
+    /// the spec's recipe; the recipe of docs/darnn.md §7 is `--targets displacement`).
+    #[arg(long, value_enum, default_value_t = DarnnTargets::Absolute)]
     pub targets: DarnnTargets,
     /// The prior of `--targets displacement`.
     #[arg(long, value_enum, default_value_t = DarnnPrior::Cv)]
