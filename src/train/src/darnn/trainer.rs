@@ -246,8 +246,12 @@ impl DarnnTrainer {
     fn final_state(&self) -> String {
         match self.early.best {
             Some((it, score)) if self.args.patience > 0 => format!(
-                "best val {:?} {score:.4} at iteration {it} (patience {} validations)",
-                self.args.select_on, self.args.patience
+                "best val {} {score:.4} at iteration {it} (patience {} validations)",
+                match self.args.select_on {
+                    SelectOn::Rmse => "RMSE",
+                    SelectOn::Ade => "ADE",
+                },
+                self.args.patience
             ),
             _ => "last".into(),
         }
