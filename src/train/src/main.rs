@@ -24,6 +24,10 @@ enum Command {
     QtcStats(qtc_stats::QtcStatsArgs),
     /// Draw test windows with observed tracks, ground truth and K samples per model (PNG).
     Plot(plot::PlotArgs),
+    /// Draw DA-RNN validation curves from training logs (PNG).
+    PlotCurves(neurosym_train::darnn::curves::CurvesArgs),
+    /// Draw café test windows with DA-RNN forecasts, CV and the ground truth (PNG).
+    PlotCafe(neurosym_train::darnn::cafe_plot::CafePlotArgs),
     /// Choose the CV-S spread on the leave-one-out train splits (grid search per protocol and horizon).
     TuneCv(neurosym_train::tune_cv::TuneCvArgs),
 }
@@ -43,6 +47,8 @@ fn main() -> ExitCode {
         Command::Eval(args) => eval::run(&args),
         Command::QtcStats(args) => qtc_stats::run(&args),
         Command::Plot(args) => plot::run(&args),
+        Command::PlotCurves(args) => neurosym_train::darnn::curves::run(&args),
+        Command::PlotCafe(args) => neurosym_train::darnn::cafe_plot::run(&args),
         Command::TuneCv(args) => neurosym_train::tune_cv::run(&args),
         Command::Train(command) => train_command::run(&command).and_then(|outcome| {
             println!("{}", serde_json::to_string_pretty(&outcome)?);
