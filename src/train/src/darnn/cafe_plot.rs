@@ -9,7 +9,7 @@
 //! which the centre's ground truth moves at least 1 m, spread evenly over the split. No text in the
 //! image (as `plot`); the docs caption it.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, ensure};
 use clap::Args;
@@ -51,7 +51,7 @@ const ORANGE: RGBColor = RGBColor(255, 127, 14);
 const GREEN: RGBColor = RGBColor(44, 160, 44);
 const GREY: RGBColor = RGBColor(170, 170, 170);
 
-fn load(path: &PathBuf) -> Result<DarnnPredictor> {
+fn load(path: &Path) -> Result<DarnnPredictor> {
     let file = read_model_file(path).with_context(|| format!("loading {}", path.display()))?;
     let name = path.file_stem().and_then(|s| s.to_str()).unwrap_or("model");
     Ok(DarnnPredictor::from_manifest(
@@ -83,7 +83,11 @@ pub fn run(args: &CafePlotArgs) -> Result<()> {
         args.windows > 0 && args.pred_len > 0,
         "--windows and --pred-len must be > 0"
     );
-    let models = args.models.iter().map(load).collect::<Result<Vec<_>>>()?;
+    let models = args
+        .models
+        .iter()
+        .map(|p| load(p))
+        .collect::<Result<Vec<_>>>()?;
     let cfg = models[0].net().config().clone();
     let qtc = models[0].spec().qtc.unwrap_or_default();
     let root = data_root(args.data_root.as_deref());
