@@ -26,6 +26,10 @@ enum Command {
     Plot(plot::PlotArgs),
     /// Draw validation ADE and FDE against iterations for runs, from their model files (PNG).
     Curves(curves::CurvesArgs),
+    /// Draw DA-RNN validation curves from training logs (PNG).
+    PlotCurves(neurosym_train::darnn::curves::CurvesArgs),
+    /// Draw café test windows with DA-RNN forecasts, CV and the ground truth (PNG).
+    PlotCafe(neurosym_train::darnn::cafe_plot::CafePlotArgs),
     /// Choose the CV-S spread on the leave-one-out train splits (grid search per protocol and horizon).
     TuneCv(neurosym_train::tune_cv::TuneCvArgs),
     /// Choose an SGAN-family model's sampling σ of z on the val split; write the tuned model file.
@@ -48,6 +52,8 @@ fn main() -> ExitCode {
         Command::QtcStats(args) => qtc_stats::run(&args),
         Command::Plot(args) => plot::run(&args),
         Command::Curves(args) => curves::run(&args),
+        Command::PlotCurves(args) => neurosym_train::darnn::curves::run(&args),
+        Command::PlotCafe(args) => neurosym_train::darnn::cafe_plot::run(&args),
         Command::TuneCv(args) => neurosym_train::tune_cv::run(&args),
         Command::TuneNoise(args) => neurosym_train::tune_noise::run(&args),
         Command::Train(command) => train_command::run(&command).and_then(|outcome| {
