@@ -1,14 +1,16 @@
 #!/usr/bin/env bash
 # Builds the three container images from nothing (FROM scratch: no base image, no registry):
 #
-#   neurosym-server   neurosym-server + the neurosym CLI, deploy/ configs in /etc/neurosym
+#   neurosym-server   neurosym-server + the neurosym CLI: one multi-call binary (neurosym-bundle,
+#                     installed as neurosym-server, with neurosym a symlink to it: one copy of
+#                     zenoh, tokio, ... instead of two), deploy/ configs in /etc/neurosym
 #   neurosym-train    neurosym-train
 #   zenohd            zenohd 1.10.2 (the build CI makes) with deploy/zenohd.json5
 #
 # Each image holds its binaries (stripped), exactly the shared libraries `ldd` lists for them, the CA
 # certificates, an /etc/passwd and /etc/group naming the non-root user `neurosym` (10001), and
 # an empty /models owned by it (a new named volume mounted there takes that owner). Then it prints
-# the image sizes. Run after `cargo build --release -p neurosym-server -p neurosym-client -p
+# the image sizes and what makes them up. Run after `cargo build --release -p neurosym-bundle -p
 # neurosym-train` and with zenohd built (.ci/run builds both).
 #
 #   deploy/docker/build.sh                # tag :latest
@@ -44,18 +46,22 @@ libs() {
   done | sort -u
 }
 
-# rootfs DIR BINARY...: the image's file tree, packed as DIR.tar with numeric owners.
+# rootfs DIR BINARY[=NAME]...: the image's file tree (each binary in /usr/local/bin, as NAME when
+# given), packed as DIR.tar with numeric owners.
 rootfs() {
-  local dir="$1" b lib; shift
+  local dir="$1" spec b name lib bins=(); shift
   mkdir -p "$dir/usr/local/bin" "$dir/etc/ssl/certs" "$dir/etc/neurosym" "$dir/models" "$dir/tmp"
-  for b in "$@"; do
+  for spec in "$@"; do
+    b="${spec%%=*}" name="$(basename "${spec%%=*}")"
+    [ "$spec" = "$b" ] || name="${spec#*=}"
     [ -x "$b" ] || die "$b missing (cargo build --release; zenohd: see .ci/run)"
-    install -m 0755 "$b" "$dir/usr/local/bin/"
+    bins+=("$b")
+    install -m 0755 "$b" "$dir/usr/local/bin/$name"
     # The symbol tables (release builds keep them) are a quarter of each binary; panics still
     # name their source location.
-    strip --strip-all "$dir/usr/local/bin/$(basename "$b")"
+    strip --strip-all "$dir/usr/local/bin/$name"
   done
-  for lib in $(libs "$@"); do
+  for lib in $(libs "${bins[@]}"); do
     mkdir -p "$dir$(dirname "$lib")"
     cp -L "$lib" "$dir$lib"
   done
@@ -66,6 +72,9 @@ rootfs() {
   chmod 1777 "$dir/tmp"
   # Fixed modes and times, so the same inputs give the same layer.
   find "$dir" -exec touch -h -d '2000-01-01T00:00:00Z' {} +
+  # What takes the space (printed with the sizes at the end): every file of 64 kB or more.
+  find "$dir" -type f -size +63k -printf '%s %P\n' | sort -rn |
+    awk '{ printf "      %7.1f MB  /%s\n", $1 / 1e6, $2 }' >"$dir.contents"
   tar --sort=name --numeric-owner --owner=0 --group=0 --mtime='2000-01-01T00:00:00Z' \
     -C "$dir" --exclude=./models -cf "$dir.tar" .
   # /models belongs to the user, so the trainer may write into a fresh volume there.
@@ -75,7 +84,7 @@ rootfs() {
 
 # image NAME DOCKERFILE-TAIL: builds NAME:TAG from $WORK/NAME.tar plus the given instructions.
 image() {
-  local name="$1" ctx="$WORK/$1"
+  local name="$1" ctx="$WORK/$1.context"
   mkdir -p "$ctx"
   mv "$WORK/$name.tar" "$ctx/rootfs.tar"
   {
@@ -99,7 +108,10 @@ for name in $IMAGES; do
       mkdir -p "$WORK/$name/etc/neurosym"
       cp "$ROOT"/deploy/zenoh-{server,client}{,-secure}.json5 "$WORK/$name/etc/neurosym/"
       cp "$ROOT/deploy/server.example.toml" "$WORK/$name/etc/neurosym/server.toml"
-      rootfs "$WORK/$name" "$BIN/neurosym-server" "$BIN/neurosym"
+      # The multi-call binary runs the CLI when started as `neurosym`.
+      mkdir -p "$WORK/$name/usr/local/bin"
+      ln -s neurosym-server "$WORK/$name/usr/local/bin/neurosym"
+      rootfs "$WORK/$name" "$BIN/neurosym-bundle=neurosym-server"
       image "$name" '
 ENV NEUROSYM_SERVE_CONFIG=/etc/neurosym/server.toml NEUROSYM_MODELS_DIR=/models NEUROSYM_PROBE_LISTEN=127.0.0.1:7449 ZENOH_CONFIG=/etc/neurosym/zenoh-server.json5 RUST_LOG=info,zenoh=warn
 VOLUME /models
@@ -131,5 +143,6 @@ log "sizes:"
 for name in $IMAGES; do
   "$DOCKER" image inspect -f '{{.Size}} {{.Id}}' "$name:$TAG" |
     awk -v n="$name:$TAG" '{ printf "  %-24s %7.1f MB  %s\n", n, $1 / 1e6, substr($2, 8, 12) }'
+  cat "$WORK/$name.contents"
 
 done

@@ -10,8 +10,11 @@
 //! # Layout
 //!
 //! The modules are private; the API is [`run`], its [`ServeConfig`] (with [`ServeArgs`], the
-//! flags that override it, and [`ZenohArgs`]), [`shutdown_signal`] and [`probe()`].
+//! flags that override it, and [`ZenohArgs`]), [`shutdown_signal`], [`probe()`] and [`main`]
+//! (the whole `neurosym-server` command line).
 //!
+//! - `cli`: [`main`], the `neurosym-server` command line (serve, `probe`), shared by the
+//!   `neurosym-server` binary and the container image's multi-call `neurosym-bundle`.
 //! - `config`: [`ServeConfig`], every setting, from a TOML file.
 //! - `serve_args`: [`ServeArgs`], the flags / `NEUROSYM_*` variables that override it.
 //! - [`ZenohArgs`]: zenoh's example flags, into a `zenoh::Config` (defined once, in
@@ -41,6 +44,7 @@
 //! (`RAYON_NUM_THREADS=1`, set by the binary unless already set), parallelism coming from the
 //! workers: the models' matrices are too small for intra-op threads to pay off.
 
+mod cli;
 mod config;
 mod error;
 mod forecast;
@@ -57,6 +61,7 @@ mod stats;
 mod watcher;
 mod worker;
 
+pub use cli::main;
 pub use config::{ConfigError, CvConfig, Limits, ResampleConfig, ServeConfig};
 pub use neurosym_proto::zenoh_args::{ZenohArgs, ZenohConfigError, ZenohMode};
 pub use probe::probe;

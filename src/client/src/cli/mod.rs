@@ -7,12 +7,17 @@
 //! Exit codes: 0 success; 1 some input lines failed (each answered with an error line), or
 //! the server answered with an error reply; errors returned as `Err` (bad arguments, I/O,
 //! connection) are the caller's to report (the binary uses 2).
+//!
+//! [`main`] (in `app`) is the whole command line: parsing, dispatch, exit codes.
 
+mod app;
 pub mod cnd;
 pub mod control;
 pub mod online;
 pub mod predict;
 pub mod qtc;
+
+pub use app::main;
 
 // The QTC flags (`--calculus`, `--q12`, `--rule`) take the core types themselves
 // (`neurosym_core::qtc::{Calculus, Q12Rule, CndRule}`, `clap::ValueEnum` with its `clap` feature),

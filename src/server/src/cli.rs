@@ -1,0 +1,103 @@
+//! The `neurosym-server` command line: parses flags, sets up logging, and runs the service until
+//! SIGINT/SIGTERM; `neurosym-server probe` is the container health check of a running one. A
+//! library function ([`main`]) so that the container image's multi-call binary
+//! (`neurosym-bundle`) runs the same code as the `neurosym-server` binary.
+
+use std::net::SocketAddr;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use anyhow::Context;
+use clap::Parser;
+use neurosym_proto::HealthStatus;
+use tracing_subscriber::EnvFilter;
+
+use crate::{ServeArgs, ZenohArgs, probe, run, shutdown_signal};
+
+/// NeuroSyM forecast server: answers scene snapshots on neurosym/v1/predict/<model> over Zenoh.
+#[derive(Debug, Parser)]
+#[command(
+    name = "neurosym-server",
+    version,
+    about,
+    args_conflicts_with_subcommands = true
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+    #[command(flatten)]
+    serve: ServeArgs,
+    #[command(flatten)]
+    zenoh: ZenohArgs,
+}
+
+#[derive(Debug, clap::Subcommand)]
+enum Command {
+    /// Ask the replica running in this container (its --probe-listen address) for its health:
+    /// prints it as JSON and exits 0 when it is `ok`, 1 when it is `degraded` or `draining`, 2
+    /// when it does not answer. For compose healthchecks and Kubernetes exec probes.
+    Probe(ProbeArgs),
+}
+
+#[derive(Debug, clap::Args)]
+struct ProbeArgs {
+    /// The replica's probe address (its --probe-listen).
+    #[arg(long, env = "NEUROSYM_PROBE_LISTEN", default_value = "127.0.0.1:7449")]
+    addr: SocketAddr,
+    /// How long to wait for the answer, ms.
+    #[arg(long, default_value_t = 2000)]
+    timeout_ms: u64,
+}
+
+/// The `neurosym-server` binary: parses the process's arguments, then serves until
+/// SIGINT/SIGTERM (exit 0, 1 on a failure) or runs `probe` (exit 0 `ok`, 1 `degraded` or
+/// `draining`, 2 no answer). Call it first thing in `main`, before any thread exists: it makes
+/// the math libraries single-threaded (`neurosym_nets::default_single_threaded_math`).
+pub fn main() -> ExitCode {
+    neurosym_nets::default_single_threaded_math();
+    let filter =
+        EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info,zenoh=warn"));
+    tracing_subscriber::fmt().with_env_filter(filter).init();
+    let cli = Cli::parse();
+    if let Some(Command::Probe(args)) = &cli.command {
+        return run_probe(args);
+    }
+    match serve(&cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            tracing::error!("{e:#}");
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn serve(cli: &Cli) -> anyhow::Result<()> {
+    let cfg = cli
+        .serve
+        .load()
+        .context("loading the service configuration")?;
+    let zenoh = zenoh::Config::try_from(&cli.zenoh).context("building the zenoh configuration")?;
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .context("starting the tokio runtime")?;
+    runtime.block_on(run(cfg, zenoh, shutdown_signal()))
+}
+
+fn run_probe(args: &ProbeArgs) -> ExitCode {
+    match probe(args.addr, Duration::from_millis(args.timeout_ms)) {
+        Ok(health) => {
+            println!("{}", serde_json::to_string(&health).unwrap_or_default());
+            if health.status == HealthStatus::Ok {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::from(1)
+            }
+        }
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
