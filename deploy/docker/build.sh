@@ -106,7 +106,7 @@ for name in $IMAGES; do
   case "$name" in
     neurosym-server)
       mkdir -p "$WORK/$name/etc/neurosym"
-      cp "$ROOT"/deploy/zenoh-{server,client}{,-secure}.json5 "$WORK/$name/etc/neurosym/"
+      cp "$ROOT"/deploy/zenoh-{server,client}{,-secure}.json5 "$ROOT/deploy/zenoh-peer.json5" "$WORK/$name/etc/neurosym/"
       cp "$ROOT/deploy/server.example.toml" "$WORK/$name/etc/neurosym/server.toml"
       # The multi-call binary runs the CLI when started as `neurosym`.
       mkdir -p "$WORK/$name/usr/local/bin"

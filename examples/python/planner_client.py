@@ -17,6 +17,7 @@ Exit codes: 0 forecast printed, 1 the server answered with an error reply, 2 any
 import argparse
 import json
 import math
+import os
 import pathlib
 import sys
 
@@ -55,7 +56,22 @@ def parse_args(argv):
     p.add_argument("-e", "--connect", action="append", default=[], help="endpoint to connect to")
     p.add_argument("-l", "--listen", action="append", default=[], help="endpoint to listen on")
     p.add_argument("--no-multicast-scouting", action="store_true")
+    p.add_argument("--cfg", action="append", default=[], metavar="KEY:VALUE",
+                   help="any other zenoh setting, VALUE in JSON5 (repeatable, applied last)")
+    # The zenoh password as the Rust CLI takes it: never on the command line, where ps shows it.
+    p.add_argument("--password-file", type=pathlib.Path,
+                   default=os.environ.get("NEUROSYM_ZENOH_PASSWORD_FILE"),
+                   help="file holding the zenoh user/password password (less a trailing "
+                        "newline), e.g. a compose or Kubernetes secret "
+                        "[env: NEUROSYM_ZENOH_PASSWORD_FILE]; else $NEUROSYM_ZENOH_PASSWORD")
     return p.parse_args(argv)
+
+
+def zenoh_password(args):
+    """The password from --password-file, else $NEUROSYM_ZENOH_PASSWORD, else None."""
+    if args.password_file:
+        return pathlib.Path(args.password_file).read_text().rstrip("\r\n")
+    return os.environ.get("NEUROSYM_ZENOH_PASSWORD")
 
 
 def zenoh_config(args):
@@ -68,6 +84,14 @@ def zenoh_config(args):
         conf.insert_json5("listen/endpoints", json.dumps(args.listen))
     if args.no_multicast_scouting:
         conf.insert_json5("scouting/multicast/enabled", "false")
+    password = zenoh_password(args)
+    if password is not None:
+        conf.insert_json5("transport/auth/usrpwd/password", json.dumps(password))
+    for item in args.cfg:
+        key, sep, value = item.partition(":")
+        if not sep:
+            raise ValueError(f"--cfg {item!r} is not KEY:VALUE")
+        conf.insert_json5(key, value)
     return conf
 
 
@@ -134,7 +158,12 @@ def main(argv=None):
     except (OSError, ValueError) as e:
         print(f"planner_client: cannot read {args.scene}: {e}", file=sys.stderr)
         return 2
-    with zenoh.open(zenoh_config(args)) as session:
+    try:
+        conf = zenoh_config(args)
+    except (OSError, ValueError, zenoh.ZError) as e:
+        print(f"planner_client: zenoh configuration: {e}", file=sys.stderr)
+        return 2
+    with zenoh.open(conf) as session:
         try:
             forecast = predict(session, snapshot, args.model, args.timeout)
         except ServerError as e:

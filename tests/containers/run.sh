@@ -13,7 +13,8 @@
 #   drain     `docker stop` of a replica with a full queue: its probe answers `draining` (exit 1)
 #             while it drains, it exits within the grace period, none lost
 #   tls       the stack again with deploy/compose.tls.yaml (fresh certificates, compose secrets):
-#             a planner with the password in a file gets forecasts; a plain TCP one does not
+#             planners (CLI and Python) with the password in a file get forecasts; a plain TCP
+#             one does not
 #
 # Exit 0: every check passed, or no container engine can run here (SKIPPED, loudly); 1: a check
 # failed; 2: a setup error. Everything it started is torn down at the end (containers, network,
@@ -47,28 +48,10 @@ skip() {
 }
 
 # ---- the engine: use a running one, else start dockerd (and stop it at the end) ----
-STARTED_DOCKERD=""
-if ! command -v docker >/dev/null || ! command -v docker-compose >/dev/null; then
-  if command -v apt-get >/dev/null; then
-    log "installing docker.io and docker-compose"
-    { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq docker.io docker-compose; } \
-      >/tmp/nsym-ct-apt.log 2>&1 || skip "cannot install docker (see /tmp/nsym-ct-apt.log)"
-  else
-    skip "no docker and no apt-get to install it"
-  fi
-fi
-if ! docker info >/dev/null 2>&1; then
-  command -v dockerd >/dev/null || skip "no docker daemon running and no dockerd to start"
-  log "starting dockerd"
-  # Its default bridge on a 10.x subnet too (unused by the stack, which has its own network).
-  dockerd --bip 10.89.0.1/24 >/tmp/nsym-ct-dockerd.log 2>&1 &
-  STARTED_DOCKERD=$!
-  for _ in $(seq 1 60); do docker info >/dev/null 2>&1 && break; sleep 0.5; done
-  if ! docker info >/dev/null 2>&1; then
-    kill "$STARTED_DOCKERD" 2>/dev/null || true
-    skip "dockerd does not start here: $(tail -2 /tmp/nsym-ct-dockerd.log | tr '\n' ' ')"
-  fi
-fi
+# shellcheck source=tests/containers/engine.sh
+. "$ROOT/tests/containers/engine.sh"
+# dockerd's default bridge (if it starts one) on 10.89.0.0/24, unused by the stack.
+engine_start 10.89.0.1/24 nsym-ct
 compose() { docker-compose -p "$PROJECT" -f "$ROOT/deploy/compose.yaml" "$@"; }
 
 command -v jq >/dev/null || die "jq missing"
@@ -83,7 +66,7 @@ cleanup() {
   if [ -n "${KEEP_WORK:-}" ]; then compose logs --no-color >"$WORK/compose.log" 2>&1; fi
   compose --profile train --profile load down -v --remove-orphans >/dev/null 2>&1
   [ -z "${NEUROSYM_TLS_DIR:-}" ] || compose -f "$ROOT/deploy/compose.tls.yaml" down -v >/dev/null 2>&1
-  if [ -n "$STARTED_DOCKERD" ]; then kill "$STARTED_DOCKERD"; wait "$STARTED_DOCKERD" 2>/dev/null; fi
+  engine_stop
   [ -n "${KEEP_WORK:-}" ] || rm -rf "$WORK"
 }
 trap cleanup EXIT
@@ -311,6 +294,15 @@ tls_client() {
     --cfg "transport/link/tls/connect_certificate:\"$t/neurosym-client.pem\"" \
     --cfg "transport/link/tls/connect_private_key:\"$t/neurosym-client-key.pem\"" "${@:2}"
 }
+# The Python planner the same way: certificates with --cfg, the password from its file.
+tls_python() {
+  local t="$NEUROSYM_TLS_DIR"
+  python3 "$ROOT/examples/python/planner_client.py" -c "$ROOT/deploy/zenoh-client-secure.json5" \
+    -e "tls/$NEUROSYM_ROUTER_IP:7448" --password-file "$WORK/planner-password" \
+    --cfg "transport/link/tls/root_ca_certificate:\"$t/ca.pem\"" \
+    --cfg "transport/link/tls/connect_certificate:\"$t/neurosym-client.pem\"" \
+    --cfg "transport/link/tls/connect_private_key:\"$t/neurosym-client-key.pem\"" "$@"
+}
 tls_up() {
   local out
   out="$(tls_client health --format json --timeout-ms 1000 2>/dev/null || true)"
@@ -323,9 +315,14 @@ if tls_compose up -d >"$WORK/tls-up.log" 2>&1 && tls_ids && wait_for "TLS stack 
     tls_client predict --scene "$SCENE" --format json --timeout-ms 2000 >"$WORK/tls-$i.json" 2>&1 &&
       jq -e '.agents | length == 4' "$WORK/tls-$i.json" >/dev/null && n=$((n + 1))
   done
+  py=0
+  for i in $(seq 1 5); do
+    tls_python --scene "$SCENE" --format json >"$WORK/tls-python-$i.json" 2>&1 &&
+      jq -e '.agents | length == 4' "$WORK/tls-python-$i.json" >/dev/null && py=$((py + 1))
+  done
   plain=0; client health --timeout-ms 1000 >/dev/null 2>&1 || plain=$?
-  if [ "$n" = 10 ] && [ "$plain" != 0 ]; then v=PASS; else v=FAIL; fi
-  record tls "$v" "2 replicas ok over mutual TLS + password file; $n / 10 forecasts; plain TCP client refused (exit $plain)"
+  if [ "$n" = 10 ] && [ "$py" = 5 ] && [ "$plain" != 0 ]; then v=PASS; else v=FAIL; fi
+  record tls "$v" "2 replicas ok over mutual TLS + password file; $n / 10 forecasts (CLI), $py / 5 (Python); plain TCP client refused (exit $plain)"
 else
   record tls FAIL "the TLS stack did not come up: $(tail -2 "$WORK/tls-up.log" | tr '\n' ' ')"
 fi
