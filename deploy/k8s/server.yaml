@@ -1,8 +1,10 @@
 # Two neurosym-server replicas behind the zenohd Service (client mode), their settings from a
 # ConfigMap (the TOML of deploy/server.example.toml; NEUROSYM_* variables override it), the models
 # from a PersistentVolumeClaim (read-only here; write new files as NAME.safetensors.tmp, then
-# rename). Readiness and liveness run `neurosym-server probe`: this pod's replica only, non-zero
-# unless it is `ok`. Clients find replicas by their zenoh liveliness tokens, not by a Service.
+# rename). Readiness and liveness run `neurosym-server probe`, which asks this pod's replica
+# only: readiness fails unless it is `ok`; liveness (`--live`) only when it does not answer, so a
+# degraded replica (a rejected file, a queue near capacity) or a draining one is not restarted.
+# Clients find replicas by their zenoh liveliness tokens, not by a Service.
 apiVersion: v1
 kind: ConfigMap
 metadata:
@@ -74,7 +76,7 @@ spec:
             timeoutSeconds: 3
             failureThreshold: 1
           livenessProbe:
-            exec: {command: ["/usr/local/bin/neurosym-server", "probe"]}
+            exec: {command: ["/usr/local/bin/neurosym-server", "probe", "--live"]}
             initialDelaySeconds: 10
             periodSeconds: 10
             timeoutSeconds: 3

@@ -8,8 +8,8 @@
 #   rolling   `docker restart` of replica 1, then replica 2, under load: none lost
 #   train     the trainer container writes a model into the volume under load: both replicas
 #             serve it (2 models each) within the poll interval of the file appearing, none lost
-#   degraded  a corrupt file in the volume: both replicas' probes fail, docker says `unhealthy`;
-#             removed: `healthy` again
+#   degraded  a corrupt file in the volume: both replicas' probes fail (`probe --live`, the
+#             liveness probe, still passes), docker says `unhealthy`; removed: `healthy` again
 #   drain     `docker stop` of a replica with a full queue: its probe answers `draining` (exit 1)
 #             while it drains, it exits within the grace period, none lost
 #   tls       the stack again with deploy/compose.tls.yaml (fresh certificates, compose secrets):
@@ -218,14 +218,15 @@ unhealthy() { [ "$(docker_health server-1)" = unhealthy ] && [ "$(docker_health 
 if wait_for "both unhealthy" 30 unhealthy; then
   to_bad=$((SECONDS - t0))
   docker exec "$(container server-1)" neurosym-server probe >"$WORK/probe-degraded.json" 2>&1 || probe_rc=$?
+  live_rc=0; docker exec "$(container server-1)" neurosym-server probe --live >/dev/null 2>&1 || live_rc=$?
   status=$(jq -r .status "$WORK/probe-degraded.json" 2>/dev/null || echo "?")
   health_rc=0; client health --timeout-ms 1000 >/dev/null 2>&1 || health_rc=$?
   rm "$VOLUME_DIR/corrupt.safetensors"
   t0=$SECONDS
-  if wait_for "both healthy again" 30 both_healthy && [ "$probe_rc" = 1 ] && [ "$status" = degraded ] && [ "$health_rc" = 1 ]; then
-    record degraded PASS "unhealthy after ${to_bad} s; probe exit $probe_rc ($status); neurosym health exit $health_rc; healthy $((SECONDS - t0)) s after the file went"
+  if wait_for "both healthy again" 30 both_healthy && [ "$probe_rc" = 1 ] && [ "$status" = degraded ] && [ "$health_rc" = 1 ] && [ "$live_rc" = 0 ]; then
+    record degraded PASS "unhealthy after ${to_bad} s; probe exit $probe_rc ($status), probe --live exit $live_rc; neurosym health exit $health_rc; healthy $((SECONDS - t0)) s after the file went"
   else
-    record degraded FAIL "probe exit $probe_rc ($status), neurosym health exit $health_rc, $(docker_health server-1)/$(docker_health server-2)"
+    record degraded FAIL "probe exit $probe_rc ($status), probe --live exit $live_rc, neurosym health exit $health_rc, $(docker_health server-1)/$(docker_health server-2)"
   fi
 else
   rm -f "$VOLUME_DIR/corrupt.safetensors"

@@ -35,7 +35,8 @@ struct Cli {
 enum Command {
     /// Ask the replica running in this container (its --probe-listen address) for its health:
     /// prints it as JSON and exits 0 when it is `ok`, 1 when it is `degraded` or `draining`, 2
-    /// when it does not answer. For compose healthchecks and Kubernetes exec probes.
+    /// when it does not answer. For compose healthchecks and Kubernetes exec probes (readiness;
+    /// liveness with --live).
     Probe(ProbeArgs),
 }
 
@@ -47,6 +48,11 @@ struct ProbeArgs {
     /// How long to wait for the answer, ms.
     #[arg(long, default_value_t = 2000)]
     timeout_ms: u64,
+    /// Liveness: exit 0 whenever the replica answers, whatever its status. A `degraded`
+    /// replica (a rejected model file, a queue near capacity) or a `draining` one is alive, and
+    /// restarting it would not help: only one that does not answer (exit 2) is dead.
+    #[arg(long)]
+    live: bool,
 }
 
 /// The `neurosym-server` binary: parses the process's arguments, then serves until
@@ -89,15 +95,47 @@ fn run_probe(args: &ProbeArgs) -> ExitCode {
     match probe(args.addr, Duration::from_millis(args.timeout_ms)) {
         Ok(health) => {
             println!("{}", serde_json::to_string(&health).unwrap_or_default());
-            if health.status == HealthStatus::Ok {
-                ExitCode::SUCCESS
-            } else {
-                ExitCode::from(1)
-            }
+            ExitCode::from(answered_exit_code(health.status, args.live))
         }
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::from(2)
         }
+    }
+}
+
+/// `probe`'s exit code when the replica answered: 0 when it is `ok`, or whatever its status for
+/// a liveness probe (`live`); 1 otherwise.
+fn answered_exit_code(status: HealthStatus, live: bool) -> u8 {
+    if live || status == HealthStatus::Ok {
+        0
+    } else {
+        1
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn readiness_wants_ok_and_liveness_an_answer() {
+        let codes = [
+            HealthStatus::Ok,
+            HealthStatus::Degraded,
+            HealthStatus::Draining,
+        ]
+        .map(|s| (answered_exit_code(s, false), answered_exit_code(s, true)));
+        assert_eq!(codes, [(0, 0), (1, 0), (1, 0)]);
+    }
+
+    #[test]
+    fn probe_takes_live() -> Result<(), clap::Error> {
+        let cli = Cli::try_parse_from(["neurosym-server", "probe", "--live"])?;
+        assert!(matches!(
+            cli.command,
+            Some(Command::Probe(ProbeArgs { live: true, .. }))
+        ));
+        Ok(())
     }
 }
