@@ -83,7 +83,8 @@ trap 'exit 2' INT TERM
 log "building the server image"
 TAG="$TAG" NEUROSYM_BIN="$BIN" IMAGES=neurosym-server "$ROOT/deploy/docker/build.sh" >"$OUT/images.txt" 2>&1 ||
   { cat "$OUT/images.txt" >&2; die "building the image failed"; }
-docker network create --subnet "$SUBNET" "$NAME" >/dev/null
+# The bridge named after the subnet (nsymld<x>), so that a host's firewall can tell it apart.
+docker network create --subnet "$SUBNET" -o com.docker.network.bridge.name="nsymld$NET3" "$NAME" >/dev/null
 
 # cpu_ticks CPU: busy and total jiffies of one CPU so far (/proc/stat; iowait counts as idle).
 cpu_ticks() {
@@ -92,8 +93,10 @@ cpu_ticks() {
 # busy_share BEFORE AFTER: the busy percentage between two cpu_ticks readings.
 busy_share() {
   awk -v a="$1" -v b="$2" 'BEGIN { split(a, x, " "); split(b, y, " ");
-    t = y[2] - x[2]; printf "%d", t > 0 ? 100 * (y[1] - x[1]) / t : 0 }'
+    t = y[2] - x[2]; printf "%d", (t > 0 ? 100 * (y[1] - x[1]) / t : 0) }'
 }
+# proc_cpu PID: the process's CPU time so far, in clock ticks (utime + stime, /proc/PID/stat).
+proc_cpu() { awk '{ sub(/^.*\) /, ""); print $12 + $13 }' "/proc/$1/stat"; }
 busiest() { ps -eo pid,ni,pcpu,etime,args --sort=-pcpu | head -7 | cut -c1-110; }
 
 # ---- the two layouts: start a server, run the load tester against it, stop the server ----
@@ -104,6 +107,7 @@ start_bare() {
     "$BIN/neurosym-server" -c "$ROOT/deploy/zenoh-peer.json5" -l "tcp/127.0.0.1:$BARE_PORT" \
     "${ZENOH_SERVER[@]}" >>"$OUT/server-bare.log" 2>&1 &
   BARE_PID=$!
+  SERVER_PID="$BARE_PID"
   ADDR="127.0.0.1:$BARE_PORT"
 }
 stop_bare() { kill -TERM "$BARE_PID"; wait "$BARE_PID" || log "bare server exit $?"; BARE_PID=""; }
@@ -117,6 +121,8 @@ start_container() {
     --cpuset-cpus "$SERVER_CPU" --read-only --cap-drop ALL -v "$ROOT/models:/models:ro" "${envs[@]}" \
     "neurosym-server:$TAG" -c /etc/neurosym/zenoh-peer.json5 -l tcp/0.0.0.0:7447 \
     "${ZENOH_SERVER[@]}" >/dev/null
+  # The server is the container's first process (the image's exec-form ENTRYPOINT).
+  SERVER_PID="$(docker inspect -f '{{.State.Pid}}' "$NAME-server")"
   ADDR="$SERVER_IP:7447"
 }
 stop_container() {
@@ -135,13 +141,16 @@ wait_ready() {
   until ready; do [ "$SECONDS" -lt "$deadline" ] || die "the $1 server did not come up"; sleep 0.5; done
 }
 
-# measure LAYOUT FILE ARGS...: one load run, its report in FILE, and the busy share of both CPUs
-# during it appended to FILE.cpu ("server-cpu% client-cpu%").
+# measure LAYOUT FILE ARGS...: one load run, its report in FILE; in FILE.cpu the busy share of
+# both CPUs during it ("server-CPU% / tester-CPU%") and in FILE.srv the server process's CPU
+# time during it (seconds; warm-up and the tester's start included).
 measure() {
-  local layout="$1" file="$2" s0 c0; shift 2
-  s0="$(cpu_ticks "$SERVER_CPU")" c0="$(cpu_ticks "$CLIENT_CPU")"
+  local layout="$1" file="$2" s0 c0 p0 hz; shift 2
+  hz="$(getconf CLK_TCK)"
+  s0="$(cpu_ticks "$SERVER_CPU")" c0="$(cpu_ticks "$CLIENT_CPU")" p0="$(proc_cpu "$SERVER_PID")"
   "load_$layout" "${WORKLOAD[@]}" "$@" >"$file" 2>"$file.log" || die "load run $file failed: $(tail -2 "$file.log")"
-  echo "$(busy_share "$s0" "$(cpu_ticks "$SERVER_CPU")") $(busy_share "$c0" "$(cpu_ticks "$CLIENT_CPU")")" >"$file.cpu"
+  echo "$(busy_share "$s0" "$(cpu_ticks "$SERVER_CPU")") / $(busy_share "$c0" "$(cpu_ticks "$CLIENT_CPU")")" >"$file.cpu"
+  awk -v a="$p0" -v b="$(proc_cpu "$SERVER_PID")" -v hz="$hz" 'BEGIN { printf "%.2f", (b - a) / hz }' >"$file.srv"
 }
 
 ROWS=()
@@ -156,10 +165,11 @@ round() {
   measure "$layout" "$half" --rate "$rate"
   "stop_$layout"
   ROWS+=("$(jq -r --arg l "$layout" --arg i "$i" --arg cs "$(cat "$sat.cpu")" --arg ch "$(cat "$half.cpu")" \
+    --argjson ps "$(cat "$sat.srv")" --argjson ph "$(cat "$half.srv")" --argjson w "$((DURATION + 2))" \
     --slurpfile s "$sat" '
     def ms: . / 1000 | . * 100 | round / 100;
     def errs: [.errors | to_entries[] | "\(.key) \(.value)"] | join(", ") | if . == "" then "-" else . end;
-    "| \($l) | \($i) | \($s[0].ok_per_s | round) | \($s[0].latency_us.p50 | ms) | \($cs) | \(.run.rate | round) | \(.ok_per_s | round) | \(.latency_us.p50 | ms) | \(.latency_us.p99 | ms) | \(.send_lag_us.p99 // 0 | ms) | \($ch) | \($s[0] | errs); \(errs) |"' "$half")")
+    "| \($l) | \($i) | \($s[0].ok_per_s | round) | \($s[0].latency_us.p50 | ms) | \($cs) | \($ps / $w | . * 100 | round / 100) | \($s[0].ok_per_s * $w / $ps | round) | \(.run.rate | round) | \(.ok_per_s | round) | \(.latency_us.p50 | ms) | \(.latency_us.p99 | ms) | \(.send_lag_us.p99 // 0 | ms) | \($ch) | \($ph / $w | . * 100 | round / 100) | \($s[0] | errs); \(errs) |"' "$half")")
   log "$layout round $i: capacity $cap/s; at $rate/s p50 $(jq .latency_us.p50 "$half") us, p99 $(jq .latency_us.p99 "$half") us"
 }
 
@@ -171,11 +181,13 @@ for i in $(seq 1 "$ROUNDS"); do
 done
 { echo "after:"; uptime; busiest; } >"$OUT/machine-after.txt"
 
-# median LAYOUT EXPR: the median over the layout's rounds of a jq expression on (closed, half).
+# median LAYOUT EXPR: the median over the layout's rounds of a jq expression on $s (closed), $h
+# (half) and $c (the server's CPU seconds in the closed run).
 median() {
   local f
   for f in "$OUT/$1"-*-half.json; do
-    jq -n --slurpfile s "${f%-half.json}-closed.json" --slurpfile h "$f" "\$s[0] as \$s | \$h[0] as \$h | $2"
+    jq -n --slurpfile s "${f%-half.json}-closed.json" --slurpfile h "$f" \
+      --argjson c "$(cat "${f%-half.json}-closed.json.srv")" "\$s[0] as \$s | \$h[0] as \$h | $2"
   done | sort -n | awk '{ v[NR] = $1 } END { m = NR % 2 ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2; printf "%.2f", m }'
 }
 {
@@ -184,16 +196,20 @@ median() {
   echo "$CONCURRENCY requesters, then open loop at 50 % of that run's capacity; ${DURATION} s per run after 2 s warm-up."
   echo "Server image $(docker image inspect -f '{{.Size}}' "neurosym-server:$TAG" | awk '{ printf "%.1f", $1 / 1e6 }') MB."
   echo
-  echo "| layout | round | capacity ok/s | closed p50 ms | CPU busy % server / tester (closed) | open rate /s | ok/s | p50 ms | p99 ms | send lag p99 ms | CPU busy % (open) | errors (closed; open) |"
-  echo "|---|---|---:|---:|---|---:|---:|---:|---:|---:|---|---|"
+  echo "Closed loop: capacity, its p50, the busy share of the server's / the tester's CPU (all processes), the"
+  echo "server's CPU use in cores (its CPU time over warm-up + run) and forecasts per server CPU second. Open loop at half of it: the same, latency from"
+  echo "the intended send time, the tester's own send lag."
+  echo
+  echo "| layout | round | capacity ok/s | closed p50 ms | CPU busy % srv / tester | server cores | ok per server CPU s | open rate /s | ok/s | p50 ms | p99 ms | send lag p99 ms | CPU busy % srv / tester | server cores | errors (closed; open) |"
+  echo "|---|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---|---:|---|"
   printf '%s\n' "${ROWS[@]}"
   echo
   echo "Medians over the rounds:"
   echo
-  echo "| layout | capacity ok/s | p50 ms at 50 % | p99 ms at 50 % |"
-  echo "|---|---:|---:|---:|"
+  echo "| layout | capacity ok/s | ok per server CPU s | p50 ms at 50 % | p99 ms at 50 % |"
+  echo "|---|---:|---:|---:|---:|"
   for layout in bare container; do
-    echo "| $layout | $(median "$layout" '$s.ok_per_s') | $(median "$layout" '$h.latency_us.p50 / 1000') | $(median "$layout" '$h.latency_us.p99 / 1000') |"
+    echo "| $layout | $(median "$layout" '$s.ok_per_s') | $(median "$layout" "\$s.ok_per_s * $((DURATION + 2)) / \$c") | $(median "$layout" '$h.latency_us.p50 / 1000') | $(median "$layout" '$h.latency_us.p99 / 1000') |"
   done
   echo
   echo '```'
