@@ -22,11 +22,11 @@
 # Environment: LOAD_ROUNDS (3), LOAD_DURATION (15 s per run, after a 2 s warm-up),
 # LOAD_CONCURRENCY (32, as docs/performance.md's saturation row), LOAD_SERVER_CPU (0),
 # LOAD_CLIENT_CPU (1), NEUROSYM_BIN (default $CARGO_TARGET_DIR/release or target/release: needs
-# neurosym-server, neurosym, neurosym-bundle and neurosym-train, after `cargo build --release -p
-# neurosym-server -p neurosym-client -p neurosym-bundle -p neurosym-train`), ZENOHD is not needed.
-# Needs root, docker (installed and started as in tests/containers/run.sh, and stopped after if
-# this script started it), jq, taskset. Exit 0: measured; 2: a setup error; 0 with SKIPPED where no
-# container engine can run.
+# neurosym-server, neurosym and neurosym-bundle, after `cargo build --release -p neurosym-server
+# -p neurosym-client -p neurosym-bundle`), DOCKER_HOST (docker's own: another daemon than the
+# default). Needs root, docker (installed and started as in tests/containers/run.sh, and stopped
+# after if this script started it), jq, taskset. Exit 0: measured; 2: a setup error; 0 with
+# SKIPPED where no container engine can run.
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "$0")/../.." && pwd)"
@@ -58,7 +58,7 @@ skip() {
 
 command -v jq >/dev/null || die "jq missing"
 command -v taskset >/dev/null || die "taskset missing (util-linux)"
-for b in neurosym-server neurosym; do [ -x "$BIN/$b" ] || die "$BIN/$b missing (cargo build --release)"; done
+for b in neurosym-server neurosym neurosym-bundle; do [ -x "$BIN/$b" ] || die "$BIN/$b missing (cargo build --release)"; done
 for c in "$SERVER_CPU" "$CLIENT_CPU"; do grep -q "^cpu$c " /proc/stat || die "no CPU $c here"; done
 [ "$SERVER_CPU" != "$CLIENT_CPU" ] || die "the server and the load tester need different CPUs"
 
