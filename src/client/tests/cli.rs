@@ -212,22 +212,38 @@ async fn score_through_the_server_equals_the_offline_metrics() -> TestResult {
     use neurosym_client::cli::score::{TracksFormat, read_windows};
     use neurosym_core::metrics::{Evaluation, Protocol, window_errors};
 
-    let tracks = neurosym_core::dataset::data_root(None).join("eth_ucy/zara1/test/crowds_zara01.txt");
+    let tracks =
+        neurosym_core::dataset::data_root(None).join("eth_ucy/zara1/test/crowds_zara01.txt");
     let pred = 8;
     let windows = read_windows(&tracks, TracksFormat::EthUcy, pred)?;
     assert!(windows.len() > 100, "{} windows", windows.len());
     let mut expected = Evaluation::new(Protocol::Scene, pred);
     for w in &windows {
         let gt = w.tail(8);
-        expected.add(&window_errors(&cv_rollout(w, 8, pred), gt, 1, pred, w.num_agents()));
+        expected.add(&window_errors(
+            &cv_rollout(w, 8, pred),
+            gt,
+            1,
+            pred,
+            w.num_agents(),
+        ));
     }
     let expected = expected.summary();
 
     let server = start_cv_server().await?;
     let tracks_arg = tracks.display().to_string();
     let args = [
-        "score", "--tracks", &tracks_arg, "--models", "cv", "--samples", "1", "--pred-len", "8",
-        "--format", "json",
+        "score",
+        "--tracks",
+        &tracks_arg,
+        "--models",
+        "cv",
+        "--samples",
+        "1",
+        "--pred-len",
+        "8",
+        "--format",
+        "json",
     ];
     let out = run(&args, &server.endpoint).await?;
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
@@ -246,9 +262,17 @@ async fn score_through_the_server_equals_the_offline_metrics() -> TestResult {
     let empty = dir.path().join("short.txt");
     std::fs::write(&empty, "0 1 0.0 0.0\n10 1 0.4 0.0\n")?;
     let empty_arg = empty.display().to_string();
-    let out = run(&["score", "--tracks", &empty_arg, "--models", "cv"], &server.endpoint).await?;
+    let out = run(
+        &["score", "--tracks", &empty_arg, "--models", "cv"],
+        &server.endpoint,
+    )
+    .await?;
     assert_eq!(out.status.code(), Some(2));
-    assert!(text(&out.stderr).contains("has no window"), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stderr).contains("has no window"),
+        "{}",
+        text(&out.stderr)
+    );
     server.stop().await
 }
 
@@ -258,6 +282,10 @@ fn score_reads_the_jrdb_cafe_as_windows() -> TestResult {
     let cafe = neurosym_core::dataset::data_root(None).join("jrdb/bytes-cafe-2019-02-07_0.csv");
     let windows = read_windows(&cafe, TracksFormat::Jrdb, 12)?;
     assert!(!windows.is_empty());
-    assert!(windows.iter().all(|w| w.num_agents() >= 2 && w.seq_len() == 20));
+    assert!(
+        windows
+            .iter()
+            .all(|w| w.num_agents() >= 2 && w.seq_len() == 20)
+    );
     Ok(())
 }

@@ -187,7 +187,11 @@ async fn score_model(
 }
 
 /// Writes the scores as a Markdown table.
-fn write_table(scores: &[ModelScore], args: &ScoreArgs, mut out: impl Write) -> std::io::Result<()> {
+fn write_table(
+    scores: &[ModelScore],
+    args: &ScoreArgs,
+    mut out: impl Write,
+) -> std::io::Result<()> {
     writeln!(
         out,
         "{}: pred {} ({:.1} s), best of K, {} protocol",
@@ -196,7 +200,10 @@ fn write_table(scores: &[ModelScore], args: &ScoreArgs, mut out: impl Write) -> 
         args.pred_len as f64 * 0.4,
         args.protocol
     )?;
-    writeln!(out, "| model | served as | K | windows | agents | ADE | FDE | DE-STD |")?;
+    writeln!(
+        out,
+        "| model | served as | K | windows | agents | ADE | FDE | DE-STD |"
+    )?;
     writeln!(out, "|---|---|---:|---:|---:|---:|---:|---:|")?;
     for s in scores {
         let m = &s.summary;

@@ -114,7 +114,11 @@ fn load_splits(args: &SganArgs, wcfg: WindowConfig) -> Result<Splits> {
 }
 
 /// The windows of a `--dataset` (a held-out scene, or `all`) under the data `root`.
-pub(crate) fn dataset_splits(root: &std::path::Path, dataset: &str, wcfg: WindowConfig) -> Result<Splits> {
+pub(crate) fn dataset_splits(
+    root: &std::path::Path,
+    dataset: &str,
+    wcfg: WindowConfig,
+) -> Result<Splits> {
     if dataset == "all" {
         union_splits(root, wcfg)
     } else {
