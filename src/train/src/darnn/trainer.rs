@@ -113,7 +113,8 @@ fn encoding(args: &DarnnArgs, train: &[ClusterWindow]) -> Result<Encoding> {
     })
 }
 
-/// The model configuration of a run (`encoding` from [`encoding`]).
+/// The model configuration of a run, with its `encoding` (absolute, or displacements with the
+/// scales of the training windows and a prior).
 pub fn model_config(args: &DarnnArgs, encoding: Encoding) -> Result<DarnnConfig> {
     let cfg = DarnnConfig {
         n_star: args.n_star,
