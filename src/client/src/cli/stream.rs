@@ -24,7 +24,7 @@ pub struct StreamArgs {
     /// ETH/UCY track file to replay (`frame ped x y`, e.g. data/eth_ucy/zara1/test/*.txt).
     #[arg(long, value_name = "FILE")]
     pub replay: PathBuf,
-    /// Stream name: frames go to neurosym/v1/observe/<stream>.
+    /// Stream name: frames go to `neurosym/v1/observe/<stream>`.
     #[arg(long, default_value = "replay")]
     pub stream: String,
     /// Model the stream asks for: a name or `default`.
