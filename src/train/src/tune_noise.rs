@@ -174,3 +174,47 @@ fn write_tuned(
     write_atomically(&args.out, &out)?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use neurosym_nets::predictor::{PredictJob, PredictOptions, Prediction, PreparedScene};
+
+    /// The forecast of a 2-agent scene by model-file `bytes`, K = 4.
+    fn forecast(bytes: &[u8]) -> Result<Prediction> {
+        let positions = (0..8)
+            .flat_map(|t| [[0.4 * t as f64, 0.0], [5.0, 0.3 * t as f64]])
+            .collect();
+        let scene = PreparedScene {
+            obs_len: 8,
+            num_agents: 2,
+            positions,
+            static_objects: Vec::new(),
+        };
+        let job = PredictJob {
+            scene: &scene,
+            options: PredictOptions {
+                samples: 4,
+                horizon: 12,
+                seed: 3,
+            },
+        };
+        let p = predictor_from_bytes("t", bytes)?;
+        Ok(p.predict_batch(std::slice::from_ref(&job))?.remove(0))
+    }
+
+    #[test]
+    fn the_noise_std_is_written_into_the_config_and_changes_the_samples() -> Result<()> {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../models/results/recipe/zara1_12_neurosym-sgan_s0.safetensors");
+        let file = read_model_file(&path)?;
+        let original = forecast(&std::fs::read(&path)?)?;
+        let (m1, unit) = with_noise_std(&file, 1.0)?;
+        assert_eq!(m1.config["noise_std"], 1.0);
+        assert_eq!(forecast(&unit)?, original, "σ = 1 is the file as trained");
+        let (m0, cold) = with_noise_std(&file, 0.25)?;
+        assert_eq!(m0.config["noise_std"], 0.25);
+        assert_ne!(forecast(&cold)?, original, "another σ gives other samples");
+        Ok(())
+    }
+}
