@@ -4,11 +4,14 @@
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
 mod control;
+mod darnn;
 mod data;
 mod deadline;
 mod errors;
 mod metrics;
 mod overload;
 mod predict;
+mod qtc;
 mod reload;
 mod shutdown;
+mod stream;

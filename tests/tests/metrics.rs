@@ -200,6 +200,16 @@ impl Prometheus {
         Ok(Some((series["metric"].clone(), value)))
     }
 
+    /// Waits until Prometheus is ready to answer queries (`/-/ready` is 200; it is 503 while its
+    /// storage starts).
+    async fn wait_ready(&self) -> anyhow::Result<()> {
+        eventually("Prometheus is ready", || async {
+            let ready = tokio::task::block_in_place(|| http_get(self.addr, "/-/ready"));
+            Ok(ready.ok().filter(|(status, _)| *status == 200).map(|_| ()))
+        })
+        .await
+    }
+
     /// Waits for `query` to give `want`.
     async fn wait_for(&self, query: &str, want: f64) -> anyhow::Result<serde_json::Value> {
         eventually(&format!("Prometheus answers {query} = {want}"), || async {
@@ -225,6 +235,7 @@ async fn a_real_prometheus_scrapes_the_server() -> anyhow::Result<()> {
     };
     let (server, addr, _dir) = server_with_traffic().await?;
     let prometheus = Prometheus::start(&bin, addr)?;
+    prometheus.wait_ready().await?;
     prometheus
         .wait_for("neurosym_requests_total{model=\"cv\",code=\"ok\"}", 3.0)
         .await?;

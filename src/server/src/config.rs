@@ -12,6 +12,8 @@ use neurosym_core::resample::{ResamplePolicy, ShortHistory};
 use neurosym_nets::fast::InferenceBackend;
 use serde::{Deserialize, Serialize};
 
+use crate::stream::StreamConfig;
+
 /// The service configuration. Every field has a default, so an empty TOML file is valid.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -53,6 +55,8 @@ pub struct ServeConfig {
     /// Where to serve Prometheus metrics (`GET /metrics`), e.g. `0.0.0.0:9464`; none by
     /// default.
     pub metrics_listen: Option<SocketAddr>,
+    /// The streaming mode (`[stream]`).
+    pub stream: StreamConfig,
 }
 
 impl Default for ServeConfig {
@@ -73,6 +77,7 @@ impl Default for ServeConfig {
             cv: CvConfig::default(),
             probe_listen: None,
             metrics_listen: None,
+            stream: StreamConfig::default(),
         }
     }
 }
@@ -354,7 +359,7 @@ impl ServeConfig {
             self.cv.speed_std,
             "must be a finite number >= 0",
         )?;
-        Ok(())
+        self.stream.validate()
     }
 }
 

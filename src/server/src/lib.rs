@@ -10,8 +10,11 @@
 //! # Layout
 //!
 //! The modules are private; the API is [`run`], its [`ServeConfig`] (with [`ServeArgs`], the
-//! flags that override it, and [`ZenohArgs`]), [`shutdown_signal`] and [`probe()`].
+//! flags that override it, and [`ZenohArgs`]), [`shutdown_signal`], [`probe()`] and [`main`]
+//! (the whole `neurosym-server` command line).
 //!
+//! - `cli`: [`main`], the `neurosym-server` command line (serve, `probe`), shared by the
+//!   `neurosym-server` binary and the container image's multi-call `neurosym-bundle`.
 //! - `config`: [`ServeConfig`], every setting, from a TOML file.
 //! - `serve_args`: [`ServeArgs`], the flags / `NEUROSYM_*` variables that override it.
 //! - [`ZenohArgs`]: zenoh's example flags, into a `zenoh::Config` (defined once, in
@@ -23,6 +26,10 @@
 //! - `prepare`: snapshot → model input (decode, validate, resample, warnings).
 //! - `forecast`: model output → [`Forecast`](neurosym_proto::Forecast).
 //! - `interaction`: the pairwise QTC block of `include_interactions`.
+//! - `qtc`: `QtcService`, the labeller as a service (`neurosym/v1/qtc`): its queryable, queue
+//!   and thread.
+//! - `stream`: `StreamService`, the streaming mode (`neurosym/v1/observe/*` in,
+//!   `neurosym/v1/forecast/<stream>` out): inbox, per-stream histories, stream workers.
 //! - `reply`: `Responder`, a zenoh query as a worker request (exactly one reply per query), and
 //!   the one mapping from `ServeError` to an `ErrorReply`.
 //! - `error`: `ServeError`, every failure as a typed variant.
@@ -45,6 +52,7 @@
 //! (`RAYON_NUM_THREADS=1`, set by the binary unless already set), parallelism coming from the
 //! workers: the models' matrices are too small for intra-op threads to pay off.
 
+mod cli;
 mod config;
 mod error;
 mod forecast;
@@ -55,6 +63,7 @@ mod metrics_http;
 mod outcome;
 mod prepare;
 mod probe;
+mod qtc;
 mod queue;
 mod registry;
 mod reply;
@@ -62,10 +71,12 @@ mod serve_args;
 mod service;
 mod shutdown;
 mod stats;
+mod stream;
 mod watcher;
 mod window;
 mod worker;
 
+pub use cli::main;
 pub use config::{ConfigError, CvConfig, Limits, ResampleConfig, ServeConfig};
 pub use logging::{LogFormat, init_logging};
 pub use neurosym_proto::zenoh_args::{ZenohArgs, ZenohConfigError, ZenohMode};
@@ -73,3 +84,4 @@ pub use probe::probe;
 pub use serve_args::ServeArgs;
 pub use service::run;
 pub use shutdown::shutdown_signal;
+pub use stream::StreamConfig;

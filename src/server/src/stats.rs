@@ -164,6 +164,11 @@ impl ServerStats {
         outcome_counts(|i| self.outcomes[i].load(Ordering::Relaxed))
     }
 
+    /// The end-to-end latencies recorded so far ([`ServerStats::record_request`]).
+    pub fn latency(&self) -> LatencySummary {
+        LatencySummary::from(&*lock(&self.latency))
+    }
+
     /// Reload counters so far.
     pub fn reloads(&self) -> ReloadCounts {
         let get = |i: usize| self.reloads[i].load(Ordering::Relaxed);
@@ -199,6 +204,8 @@ impl ServerStats {
             queue_us: LatencySummary::from(&*lock(&self.queue)),
             inference_us: LatencySummary::from(&*lock(&self.inference)),
             models,
+            qtc: Default::default(),
+            streams: Default::default(),
             window: Some(self.window.summary(Instant::now())),
         };
         StatsReply {

@@ -178,7 +178,11 @@ mod tests {
         assert_eq!(later.requests.ok, 1);
         // Two significant digits: 300 µs is read back within 1 %.
         assert_eq!(later.batches, 0);
-        assert!((297..=303).contains(&later.latency_us.max), "{:?}", later.latency_us);
+        assert!(
+            (297..=303).contains(&later.latency_us.max),
+            "{:?}",
+            later.latency_us
+        );
         assert!((later.seconds - 55.0).abs() < 1e-9, "{}", later.seconds);
         // A slot reused for a later period starts empty.
         w.record_outcome(at(61), outcome_index(None));

@@ -134,6 +134,8 @@ impl ReplicaRun {
             queue_us: LatencySummary::default(),
             inference_us: LatencySummary::default(),
             models: Vec::new(),
+            qtc: Default::default(),
+            streams: Default::default(),
             window: None,
         };
         let b = before.unwrap_or(&zero);
@@ -240,6 +242,8 @@ mod tests {
             queue_us: queue,
             inference_us: summary(100.0, 1),
             models: Vec::new(),
+            qtc: Default::default(),
+            streams: Default::default(),
             window: None,
         }
     }
