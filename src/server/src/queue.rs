@@ -7,6 +7,12 @@
 //! non-zero wait it waits that long for more matching items, otherwise it takes only what is
 //! already there (no added latency when idle). After `close`, pushes fail and workers drain
 //! what is left.
+//!
+//! Waking: a push wakes one waiting worker, not all of them, unless a worker is waiting in
+//! `take_matching` for more items of its batch (then all, since that one may not want the item
+//! while an idle one would). With one item per push and idle workers waiting in `pop`, waking
+//! every worker only made the others wake, find the queue empty and sleep again: two context
+//! switches per query per extra worker (docs/performance.md, "Hops per query").
 
 use std::collections::VecDeque;
 use std::sync::{Condvar, Mutex, MutexGuard, PoisonError};
@@ -25,6 +31,8 @@ pub enum PushError<T> {
 struct State<T> {
     items: VecDeque<T>,
     closed: bool,
+    /// Workers waiting in `take_matching` for more items of their batch.
+    batch_waiters: usize,
 }
 
 /// A bounded multi-producer, multi-consumer queue with batch takes. See the module docs.
@@ -42,6 +50,7 @@ impl<T> BatchQueue<T> {
             state: Mutex::new(State {
                 items: VecDeque::with_capacity(capacity),
                 closed: false,
+                batch_waiters: 0,
             }),
             changed: Condvar::new(),
             capacity,
@@ -73,9 +82,15 @@ impl<T> BatchQueue<T> {
             return Err(PushError::Full(item));
         }
         state.items.push_back(item);
+        let batch_waiters = state.batch_waiters;
         drop(state);
-        // All: a worker waiting in `take_matching` may not want this item while another sleeps.
-        self.changed.notify_all();
+        if batch_waiters > 0 {
+            // A worker collecting a batch may not want this item while an idle one would.
+            self.changed.notify_all();
+        } else {
+            // Only idle workers wait, and any of them takes it.
+            self.changed.notify_one();
+        }
         Ok(())
     }
 
@@ -129,11 +144,13 @@ impl<T> BatchQueue<T> {
             if batch.len() >= max || state.closed || now >= deadline {
                 break;
             }
+            state.batch_waiters += 1;
             state = self
                 .changed
                 .wait_timeout(state, deadline - now)
                 .unwrap_or_else(PoisonError::into_inner)
                 .0;
+            state.batch_waiters -= 1;
         }
         let others_waiting = !state.items.is_empty();
         drop(state);
@@ -201,6 +218,85 @@ mod tests {
         q.take_matching(&mut batch, 8, Duration::from_millis(30), |_| true);
         assert!(start.elapsed() >= Duration::from_millis(30));
         assert_eq!(batch.len(), 2);
+    }
+
+    /// Waits until `done` holds (polling), at most 5 s.
+    fn eventually(done: impl Fn() -> bool) -> bool {
+        let until = Instant::now() + Duration::from_secs(5);
+        while !done() {
+            if Instant::now() >= until {
+                return false;
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        true
+    }
+
+    #[test]
+    fn each_push_reaches_an_idle_worker() {
+        // Waking one worker per push must not strand an item while a worker sleeps.
+        let q: Arc<BatchQueue<u32>> = Arc::new(BatchQueue::new(64));
+        let (tx, rx) = std::sync::mpsc::channel();
+        let workers: Vec<_> = (0..3)
+            .map(|_| {
+                let (q, tx) = (q.clone(), tx.clone());
+                std::thread::spawn(move || {
+                    while let Some(x) = q.pop() {
+                        let _ = tx.send(x);
+                    }
+                })
+            })
+            .collect();
+        drop(tx);
+        for round in 0..20u32 {
+            // Bursts of 1–3 items, each burst while every worker is idle.
+            let burst: Vec<u32> = (0..round % 3 + 1).map(|i| round * 10 + i).collect();
+            for &x in &burst {
+                assert!(q.try_push(x).is_ok());
+            }
+            let mut got: Vec<u32> = burst
+                .iter()
+                .filter_map(|_| rx.recv_timeout(Duration::from_secs(5)).ok())
+                .collect();
+            got.sort_unstable();
+            assert_eq!(got, burst, "round {round}: every pushed item is taken");
+        }
+        q.close();
+        for w in workers {
+            assert!(w.join().is_ok());
+        }
+    }
+
+    #[test]
+    fn a_batch_waiter_gets_its_item_while_an_idle_worker_sleeps() {
+        let q: Arc<BatchQueue<u32>> = Arc::new(BatchQueue::new(8));
+        let idle = {
+            let q = q.clone();
+            std::thread::spawn(move || q.pop())
+        };
+        let collector = {
+            let q = q.clone();
+            std::thread::spawn(move || {
+                let mut batch = vec![1];
+                q.take_matching(&mut batch, 2, Duration::from_secs(5), |x| x % 2 == 1);
+                batch
+            })
+        };
+        assert!(
+            eventually(|| q.lock().batch_waiters == 1),
+            "the collector waits for its batch"
+        );
+        // Even, so only the idle worker wants it; then odd, for the collector.
+        assert!(q.try_push(2).is_ok());
+        assert!(eventually(|| q.len() == 0), "the idle worker took 2");
+        let start = Instant::now();
+        assert!(q.try_push(3).is_ok());
+        assert_eq!(collector.join().ok(), Some(vec![1, 3]));
+        assert!(
+            start.elapsed() < Duration::from_secs(4),
+            "woken by the push, not its deadline"
+        );
+        assert_eq!(idle.join().ok(), Some(Some(2)));
     }
 
     #[test]
