@@ -28,6 +28,7 @@ pub mod curves;
 pub mod darnn;
 pub mod eval;
 pub mod evaluate;
+pub mod held_out;
 pub mod learner;
 pub mod legacy_args;
 pub mod plot;

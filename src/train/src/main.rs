@@ -34,6 +34,8 @@ enum Command {
     TuneCv(neurosym_train::tune_cv::TuneCvArgs),
     /// Choose an SGAN-family model's sampling σ of z on the val split; write the tuned model file.
     TuneNoise(neurosym_train::tune_noise::TuneNoiseArgs),
+    /// Write a recipe's leave-one-out test numbers (recipe-table JSON lines) into a model's manifest.
+    RecordHeldOut(neurosym_train::held_out::HeldOutArgs),
 }
 
 fn main() -> ExitCode {
@@ -56,6 +58,7 @@ fn main() -> ExitCode {
         Command::PlotCafe(args) => neurosym_train::darnn::cafe_plot::run(&args),
         Command::TuneCv(args) => neurosym_train::tune_cv::run(&args),
         Command::TuneNoise(args) => neurosym_train::tune_noise::run(&args),
+        Command::RecordHeldOut(args) => neurosym_train::held_out::run(&args),
         Command::Train(command) => train_command::run(&command).and_then(|outcome| {
             println!("{}", serde_json::to_string_pretty(&outcome)?);
             Ok(())
