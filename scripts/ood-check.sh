@@ -6,6 +6,7 @@
 # model with `neurosym score` on the JRDB café (data/jrdb: a robot's view of a café, 2.5 Hz, never
 # used to train or choose any SGAN-family model) through that server, at pred 12 and pred 8.
 # Usage: scripts/ood-check.sh [BIN_DIR]   (default target/release; the output is Markdown)
+#   DEFAULT_MODEL: the file served as `default` (default models/default.safetensors).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin="${1:-target/release}"
@@ -13,7 +14,7 @@ tracks=data/jrdb/bytes-cafe-2019-02-07_0.csv
 work="$(mktemp -d)"
 trap 'kill "${server:-0}" 2>/dev/null || true; wait 2>/dev/null || true; rm -rf "$work"' EXIT
 mkdir -p "$work/models"
-cp models/default.safetensors "$work/models/default.safetensors"
+cp "${DEFAULT_MODEL:-models/default.safetensors}" "$work/models/default.safetensors"
 [[ -f models/default-8.safetensors ]] && cp models/default-8.safetensors "$work/models/"
 for pred in 12 8; do
   for scene in eth hotel univ zara1 zara2; do

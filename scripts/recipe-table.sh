@@ -8,9 +8,10 @@
 # Usage: scripts/recipe-table.sh SPLIT PRED
 #   SPLIT: val or test; PRED: 8 or 12.
 #   SEEDS (default "0 1 2"): the recipe's training seeds (runs/recipe/{scene}_{pred}_recipe_s{seed}).
-#   ARCHS (default "sgan neurosym-sgan-const"): the recipe with other architectures, seed 0
-#     (runs/recipe/{scene}_{pred}_recipe_{arch}_s0); missing files give "—".
+#   ARCHS (default "sgan neurosym-sgan-const"): the recipe with other architectures, seeds SEEDS
+#     (runs/recipe/{scene}_{pred}_recipe_{arch}_s{seed}); missing files give "—".
 #   SCENES, BIN (the neurosym-train binary), PROTOCOL (scene or agent), JSONL.
+#   TABLE_ONLY=1: no evaluation, only the Markdown of an existing JSONL.
 set -euo pipefail
 split="$1"
 pred="$2"
@@ -32,11 +33,13 @@ for seed in "${seeds[@]}"; do
   rows+=("NeuroSyM-SGAN recipe, seed $seed|runs/recipe/{scene}_{pred}_recipe_s$seed.safetensors|20")
 done
 for arch in "${archs[@]}"; do
-  rows+=("$arch recipe, seed 0|runs/recipe/{scene}_{pred}_recipe_${arch}_s0.safetensors|20")
+  for seed in "${seeds[@]}"; do
+    rows+=("$arch recipe, seed $seed|runs/recipe/{scene}_{pred}_recipe_${arch}_s$seed.safetensors|20")
+  done
 done
 
 # One JSON line per row and scene whose model exists.
-: > "$jsonl"
+[[ "${TABLE_ONLY:-0}" == 1 ]] && rows=() || : > "$jsonl"
 for r in "${rows[@]}"; do
   IFS='|' read -r name pattern samples <<< "$r"
   for scene in "${scenes[@]}"; do
@@ -74,12 +77,16 @@ table() {
       "|---|" + ($sc | map("---|") | join("")) + "---|",
       ((reduce ($all[] | .row) as $r ([]; if any(.[]; . == $r) then . else . + [$r] end))[] as $name
         | line($name; [$all[] | select(.row == $name)])),
-      ([$all[] | select(.row | startswith("NeuroSyM-SGAN recipe, seed"))] as $seeded
+      ($all | map(.row | select(test(" recipe, seed [0-9]+$")) | sub(", seed [0-9]+$"; ""))
+        | reduce .[] as $r ([]; if any(.[]; . == $r) then . else . + [$r] end))[] as $variant
+        | [$all[] | select(.row | startswith($variant + ", seed"))] as $seeded
         | ($seeded | map(.row) | unique | length) as $n
-        | if $n > 1 then line("NeuroSyM-SGAN recipe, mean of \($n) seeds"; $seeded) else empty end)
+        | if $n > 1 then line("\($variant), mean of \($n) seeds"; $seeded) else empty end
   ' "$jsonl"
 }
 
 table ade fde "model ($split, pred $pred, $protocol; ADE/FDE, m)"
 echo
 table de_std fde_std "model ($split, pred $pred, $protocol; DE-STD/FDE-STD, m)"
+echo
+python3 "$(dirname "$0")/paired-recipe.py" "$jsonl"

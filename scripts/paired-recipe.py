@@ -1,0 +1,44 @@
+#!/usr/bin/env python3
+"""Paired differences between the recipe's variants, from the JSON lines of scripts/recipe-table.sh.
+
+Rows named "<variant> recipe, seed <n>" are paired by scene and training seed (the same data, the
+same seed, only the architecture differs): each variant against SGAN, and NeuroSyM-SGAN against
+constant alpha (the QTC weighting alone). Negative = the first model better. Prints Markdown;
+prints nothing when no pair exists.
+Usage: python3 scripts/paired-recipe.py runs/recipe/table-test-12-scene.jsonl
+"""
+import collections
+import json
+import re
+import statistics as st
+import sys
+
+ROW = re.compile(r"^(.*) recipe, seed (\d+)$")
+NAMES = {"NeuroSyM-SGAN": "NeuroSyM-SGAN", "sgan": "SGAN", "neurosym-sgan-const": "const-alpha"}
+PAIRS = [("NeuroSyM-SGAN", "sgan"), ("neurosym-sgan-const", "sgan"), ("NeuroSyM-SGAN", "neurosym-sgan-const")]
+
+runs = collections.defaultdict(dict)  # variant -> (scene, seed) -> line
+for line in open(sys.argv[1]):
+    if not line.strip():
+        continue
+    r = json.loads(line)
+    m = ROW.match(r["row"])
+    if m:
+        runs[m.group(1)][(r["scene"], int(m.group(2)))] = r
+
+lines = []
+for first, second in PAIRS:
+    keys = sorted(set(runs[first]) & set(runs[second]))
+    if not keys:
+        continue
+    da = [runs[first][k]["ade"] - runs[second][k]["ade"] for k in keys]
+    df = [runs[first][k]["fde"] - runs[second][k]["fde"] for k in keys]
+    sd = lambda v: f"{st.stdev(v):.3f}" if len(v) > 1 else "—"
+    lower = sum(1 for d in da if d < 0)
+    lines.append(f"| {NAMES[first]} − {NAMES[second]} | {len(keys)} | {st.mean(da):+.3f} | {sd(da)} "
+                 f"| {st.mean(df):+.3f} | {sd(df)} | {lower} of {len(keys)} |")
+if lines:
+    print("Paired differences (same scene and training seed; negative = the first model better)\n")
+    print("| pair | pairs | mean ΔADE | std ΔADE | mean ΔFDE | std ΔFDE | first lower (ADE) |")
+    print("|---|---|---|---|---|---|---|")
+    print("\n".join(lines))
