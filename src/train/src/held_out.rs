@@ -10,7 +10,7 @@
 //! beside them as a baseline, with its scenes and AVG. The result goes to
 //! `training.recipe.held_out` (one entry per table), and nothing else in the file changes.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail, ensure};
@@ -153,6 +153,16 @@ fn summarise(path: &Path, rows: &str, pred_len: usize) -> Result<HeldOutTable> {
         path.display()
     );
     let seeds = seed_count(&recipe, path)?;
+    let scenes_of = |ls: &[&Line]| ls.iter().map(|l| l.scene.clone()).collect::<BTreeSet<_>>();
+    let (have, all) = (
+        scenes_of(&recipe),
+        scenes_of(&lines.iter().collect::<Vec<_>>()),
+    );
+    ensure!(
+        have == all,
+        "{}: the recipe has scenes {have:?}, the table {all:?} (an AVG over fewer scenes is not comparable)",
+        path.display()
+    );
     let mut baseline_rows: BTreeMap<String, Vec<&Line>> = BTreeMap::new();
     for l in others {
         baseline_rows.entry(l.row.clone()).or_default().push(l);
@@ -266,7 +276,7 @@ mod tests {
     }
 
     #[test]
-    fn a_wrong_horizon_or_uneven_seeds_are_refused() -> Result<()> {
+    fn a_wrong_horizon_uneven_seeds_or_missing_scenes_are_refused() -> Result<()> {
         let (_dir, path) = table(&[line("R, seed 0", "eth", 0.6)])?;
         let err = refused(summarise(&path, "R, seed", 8))?;
         assert!(err.contains("pred 12, the model predicts 8"), "{err}");
@@ -279,6 +289,13 @@ mod tests {
         assert!(err.contains("different numbers of seeds"), "{err}");
         let err = refused(summarise(&path, "Q", 12))?;
         assert!(err.contains("no row starting with"), "{err}");
+        let (_dir, path) = table(&[
+            line("R, seed 0", "eth", 0.6),
+            line("CV, K = 1", "eth", 1.0),
+            line("CV, K = 1", "hotel", 0.5),
+        ])?;
+        let err = refused(summarise(&path, "R, seed", 12))?;
+        assert!(err.contains("not comparable"), "{err}");
         Ok(())
     }
 }
