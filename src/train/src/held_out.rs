@@ -153,11 +153,9 @@ fn summarise(path: &Path, rows: &str, pred_len: usize) -> Result<HeldOutTable> {
         path.display()
     );
     let seeds = seed_count(&recipe, path)?;
-    let scenes_of = |ls: &[&Line]| ls.iter().map(|l| l.scene.clone()).collect::<BTreeSet<_>>();
-    let (have, all) = (
-        scenes_of(&recipe),
-        scenes_of(&lines.iter().collect::<Vec<_>>()),
-    );
+    let recipe_scored = scored(&recipe);
+    let have: BTreeSet<&str> = recipe_scored.scenes.keys().map(String::as_str).collect();
+    let all: BTreeSet<&str> = lines.iter().map(|l| l.scene.as_str()).collect();
     ensure!(
         have == all,
         "{}: the recipe has scenes {have:?}, the table {all:?} (an AVG over fewer scenes is not comparable)",
@@ -174,7 +172,7 @@ fn summarise(path: &Path, rows: &str, pred_len: usize) -> Result<HeldOutTable> {
         protocol: first.protocol.clone(),
         seeds,
         samples: recipe[0].samples,
-        recipe: scored(&recipe),
+        recipe: recipe_scored,
         baselines: baseline_rows
             .iter()
             .map(|(r, v)| (r.clone(), scored(v)))
