@@ -1,6 +1,6 @@
-//! The scalar LSTM nonlinearities both inference paths evaluate (the fused LSTM cell of the candle
-//! path, `sgan::lstm`, and the portable kernels of the fast path, `fast::kernels`), so that both
-//! compute the very same function.
+//! The scalar LSTM nonlinearities of the candle path's fused LSTM cell (`sgan::lstm`). The fast
+//! path evaluates rational approximations of them (`fast::rational`, within 3e−7 of the exact
+//! functions).
 
 /// e^x for f32, branch-free so that loops over it vectorise: Cephes' `expf` (range reduction by ln 2,
 /// degree-6 polynomial; relative error below 1e-7), input clamped to [−87, 88] so that 2^n stays a

@@ -8,8 +8,9 @@ pub struct FlopCount {
     /// Floating-point operations: a multiply-add counts 2, an add, subtract or multiply 1; ReLU and
     /// max (comparisons) and the LSTM's σ / tanh are not counted here.
     pub flops: u64,
-    /// σ and tanh evaluations of the LSTM cells (each about 15 arithmetic instructions and a
-    /// division in this implementation; not included in `flops`).
+    /// σ and tanh evaluations of the LSTM cells (each a rational function of about 13
+    /// multiply-adds in this implementation, the five of a unit sharing two divisions; not
+    /// included in `flops`).
     pub transcendentals: u64,
 }
 

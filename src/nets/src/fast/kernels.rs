@@ -7,13 +7,9 @@
 //! Layouts are row-major; a matrix "transposed" (`bt`, `(k, n)`) is stored so that the inner loop
 //! runs over contiguous output columns.
 
-use crate::activation::{sigmoid_f32, tanh_f32};
+use super::madd::madd;
+use super::rational::{lstm_unit, sigmoid, tanh};
 
-/// `a · b + c`, fused or not.
-#[inline(always)]
-pub(super) fn madd<const FMA: bool>(a: f32, b: f32, c: f32) -> f32 {
-    if FMA { a.mul_add(b, c) } else { a * b + c }
-}
 
 /// `out (m, n) += a (m, k) · bt (k, n)`.
 ///
@@ -190,19 +186,64 @@ fn tn_column_block<const FMA: bool, const MR: usize, const NR: usize>(
 
 /// The LSTM pointwise step for `rows` rows: `gates (rows, 4h)` with blocks i, f, g, o per row
 /// (PyTorch order), state `c`, `h` `(rows, h)` updated in place:
-/// `c' = σ(f) c + σ(i) tanh(g)`, `h' = σ(o) tanh(c')`.
+/// `c' = σ(f) c + σ(i) tanh(g)`, `h' = σ(o) tanh(c')` ([`lstm_unit`]: two divisions per unit).
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // one counter over equal-length slices vectorises; a 6-way zip does not
-pub(super) fn lstm_cell(gates: &[f32], c: &mut [f32], h: &mut [f32], rows: usize, hd: usize) {
+pub(super) fn lstm_cell<const FMA: bool>(
+    gates: &[f32],
+    c: &mut [f32],
+    h: &mut [f32],
+    rows: usize,
+    hd: usize,
+) {
     for r in 0..rows {
         let g = &gates[r * 4 * hd..][..4 * hd];
         let (gi, gf, gg, go) = (&g[..hd], &g[hd..2 * hd], &g[2 * hd..3 * hd], &g[3 * hd..]);
         let cr = &mut c[r * hd..][..hd];
         let hr = &mut h[r * hd..][..hd];
         for u in 0..hd {
-            let cn = sigmoid_f32(gf[u]) * cr[u] + sigmoid_f32(gi[u]) * tanh_f32(gg[u]);
+            let (cn, hn) = lstm_unit::<FMA>(gi[u], gf[u], gg[u], go[u], cr[u]);
             cr[u] = cn;
-            hr[u] = sigmoid_f32(go[u]) * tanh_f32(cn);
+            hr[u] = hn;
+        }
+    }
+}
+
+/// The backward of [`lstm_cell`] for `rows = dh.len() / hd` rows: from the step's gate
+/// pre-activations `gates` `(rows, 4h)`, the states before (`c_prev`) and after (`c_next`) the
+/// step and the incoming gradients `dh`, `dc` `(rows, h)`, writes the gate gradients `dg`
+/// `(rows, 4h)` and replaces `dc` with dL/dc_{t−1} (the gradient through
+/// `c' = σ(f) c + σ(i) tanh(g)`, `h' = σ(o) tanh(c')`).
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // as in `lstm_cell`
+pub(super) fn lstm_cell_backward<const FMA: bool>(
+    gates: &[f32],
+    c_prev: &[f32],
+    c_next: &[f32],
+    dh: &[f32],
+    dc: &mut [f32],
+    dg: &mut [f32],
+    hd: usize,
+) {
+    for r in 0..dh.len() / hd {
+        let g = &gates[r * 4 * hd..][..4 * hd];
+        let (gi, gf, gg, go) = (&g[..hd], &g[hd..2 * hd], &g[2 * hd..3 * hd], &g[3 * hd..]);
+        let d = &mut dg[r * 4 * hd..][..4 * hd];
+        let (di, rest) = d.split_at_mut(hd);
+        let (df, rest) = rest.split_at_mut(hd);
+        let (dgg, d_o) = rest.split_at_mut(hd);
+        let (cp, cn) = (&c_prev[r * hd..][..hd], &c_next[r * hd..][..hd]);
+        let (dhr, dcr) = (&dh[r * hd..][..hd], &mut dc[r * hd..][..hd]);
+        for u in 0..hd {
+            let (i, f) = (sigmoid::<FMA>(gi[u]), sigmoid::<FMA>(gf[u]));
+            let (t, o) = (tanh::<FMA>(gg[u]), sigmoid::<FMA>(go[u]));
+            let tc = tanh::<FMA>(cn[u]);
+            let dct = madd::<FMA>(dhr[u] * o, 1.0 - tc * tc, dcr[u]);
+            di[u] = dct * t * i * (1.0 - i);
+            df[u] = dct * cp[u] * f * (1.0 - f);
+            dgg[u] = dct * i * (1.0 - t * t);
+            d_o[u] = dhr[u] * tc * o * (1.0 - o);
+            dcr[u] = dct * f;
         }
     }
 }

@@ -22,6 +22,8 @@
 mod flops;
 mod forward;
 mod kernels;
+mod madd;
+mod rational;
 pub mod simd;
 mod train;
 mod weights;

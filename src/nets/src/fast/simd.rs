@@ -83,7 +83,20 @@ mod avx2 {
 
     #[target_feature(enable = "avx2,fma")]
     pub(super) fn lstm_cell(gates: &[f32], c: &mut [f32], h: &mut [f32], rows: usize, hd: usize) {
-        k::lstm_cell(gates, c, h, rows, hd);
+        k::lstm_cell::<true>(gates, c, h, rows, hd);
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) fn lstm_cell_backward(
+        gates: &[f32],
+        c_prev: &[f32],
+        c_next: &[f32],
+        dh: &[f32],
+        dc: &mut [f32],
+        dg: &mut [f32],
+        hd: usize,
+    ) {
+        k::lstm_cell_backward::<true>(gates, c_prev, c_next, dh, dc, dg, hd);
     }
 
     #[target_feature(enable = "avx2,fma")]
@@ -135,7 +148,20 @@ mod avx512 {
 
     #[target_feature(enable = "avx512f,avx2,fma")]
     pub(super) fn lstm_cell(gates: &[f32], c: &mut [f32], h: &mut [f32], rows: usize, hd: usize) {
-        k::lstm_cell(gates, c, h, rows, hd);
+        k::lstm_cell::<true>(gates, c, h, rows, hd);
+    }
+
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    pub(super) fn lstm_cell_backward(
+        gates: &[f32],
+        c_prev: &[f32],
+        c_next: &[f32],
+        dh: &[f32],
+        dc: &mut [f32],
+        dg: &mut [f32],
+        hd: usize,
+    ) {
+        k::lstm_cell_backward::<true>(gates, c_prev, c_next, dh, dc, dg, hd);
     }
 
     #[target_feature(enable = "avx512f,avx2,fma")]
@@ -201,7 +227,23 @@ pub fn gemm_tn_acc(a: &[f32], m: usize, kd: usize, b: &[f32], n: usize, out: &mu
 pub(super) fn lstm_cell(gates: &[f32], c: &mut [f32], h: &mut [f32], rows: usize, hd: usize) {
     dispatch!(
         lstm_cell(gates, c, h, rows, hd),
-        k::lstm_cell(gates, c, h, rows, hd)
+        k::lstm_cell::<false>(gates, c, h, rows, hd)
+    )
+}
+
+/// Backward of the LSTM pointwise step (see [`k::lstm_cell_backward`]).
+pub(super) fn lstm_cell_backward(
+    gates: &[f32],
+    c_prev: &[f32],
+    c_next: &[f32],
+    dh: &[f32],
+    dc: &mut [f32],
+    dg: &mut [f32],
+    hd: usize,
+) {
+    dispatch!(
+        lstm_cell_backward(gates, c_prev, c_next, dh, dc, dg, hd),
+        k::lstm_cell_backward::<false>(gates, c_prev, c_next, dh, dc, dg, hd)
     )
 }
 
@@ -326,28 +368,80 @@ mod tests {
     }
 
     #[test]
-    fn dot_and_cell_agree_across_builds() {
+    fn dot_agrees_across_builds() {
         let a = data(37, 4);
         let b = data(37, 5);
         let exact: f64 = a.iter().zip(&b).map(|(x, y)| *x as f64 * *y as f64).sum();
         assert!((dot(&a, &b) as f64 - exact).abs() < 1e-5);
         assert!((k::dot::<false>(&a, &b) as f64 - exact).abs() < 1e-5);
-        let gates: Vec<f32> = data(3 * 4 * 8, 6).iter().map(|v| 4.0 * v).collect();
-        let (mut c1, mut h1) = (data(24, 7), vec![0f32; 24]);
-        let (mut c2, mut h2) = (c1.clone(), h1.clone());
-        let c0 = c1.clone();
-        lstm_cell(&gates, &mut c1, &mut h1, 3, 8);
-        k::lstm_cell(&gates, &mut c2, &mut h2, 3, 8);
-        let sig = |x: f32| 1.0 / (1.0 + (-x as f64).exp());
-        for r in 0..3 {
-            for u in 0..8 {
-                let g = |blk: usize| gates[r * 32 + blk * 8 + u];
-                let cn = sig(g(1)) * c0[r * 8 + u] as f64 + sig(g(0)) * (g(2) as f64).tanh();
+    }
+
+    fn sig(x: f32) -> f64 {
+        1.0 / (1.0 + (-x as f64).exp())
+    }
+
+    /// The dispatched and the portable cell against `f64` (37 units: vector body and tail).
+    #[test]
+    fn cell_matches_f64_in_every_build() {
+        let (rows, hd) = (3, 37);
+        let gates: Vec<f32> = data(rows * 4 * hd, 6).iter().map(|v| 6.0 * v).collect();
+        let c0: Vec<f32> = data(rows * hd, 7).iter().map(|v| 3.0 * v).collect();
+        let (mut c1, mut h1) = (c0.clone(), vec![0f32; rows * hd]);
+        let (mut c2, mut h2) = (c0.clone(), h1.clone());
+        lstm_cell(&gates, &mut c1, &mut h1, rows, hd);
+        k::lstm_cell::<false>(&gates, &mut c2, &mut h2, rows, hd);
+        for r in 0..rows {
+            for u in 0..hd {
+                let g = |blk: usize| gates[r * 4 * hd + blk * hd + u];
+                let cn = sig(g(1)) * c0[r * hd + u] as f64 + sig(g(0)) * (g(2) as f64).tanh();
                 let hn = sig(g(3)) * cn.tanh();
-                assert!((c1[r * 8 + u] as f64 - cn).abs() < 1e-6);
-                assert!((h1[r * 8 + u] as f64 - hn).abs() < 1e-6);
-                assert_eq!(c1[r * 8 + u], c2[r * 8 + u]);
-                assert_eq!(h1[r * 8 + u], h2[r * 8 + u]);
+                for (c, h) in [(&c1, &h1), (&c2, &h2)] {
+                    assert!((c[r * hd + u] as f64 - cn).abs() < 2e-6, "c' at {r},{u}");
+                    assert!((h[r * hd + u] as f64 - hn).abs() < 1e-6, "h' at {r},{u}");
+                }
+            }
+        }
+    }
+
+    /// The dispatched and the portable cell backward against the `f64` chain rule.
+    #[test]
+    fn cell_backward_matches_f64_in_every_build() {
+        let (rows, hd) = (3, 37);
+        let n = rows * hd;
+        let gates: Vec<f32> = data(4 * n, 11).iter().map(|v| 6.0 * v).collect();
+        let c_prev: Vec<f32> = data(n, 12).iter().map(|v| 3.0 * v).collect();
+        let (mut c_next, mut h) = (c_prev.clone(), vec![0f32; n]);
+        lstm_cell(&gates, &mut c_next, &mut h, rows, hd);
+        let (dh, dc0) = (data(n, 13), data(n, 14));
+        let (mut dc1, mut dg1) = (dc0.clone(), vec![0f32; 4 * n]);
+        let (mut dc2, mut dg2) = (dc0.clone(), vec![0f32; 4 * n]);
+        lstm_cell_backward(&gates, &c_prev, &c_next, &dh, &mut dc1, &mut dg1, hd);
+        k::lstm_cell_backward::<false>(&gates, &c_prev, &c_next, &dh, &mut dc2, &mut dg2, hd);
+        for r in 0..rows {
+            for u in 0..hd {
+                let at = r * hd + u;
+                let g = |blk: usize| gates[r * 4 * hd + blk * hd + u];
+                let (i, f, o) = (sig(g(0)), sig(g(1)), sig(g(3)));
+                let t = (g(2) as f64).tanh();
+                let cp = c_prev[at] as f64;
+                let tc = (f * cp + i * t).tanh();
+                let dct = dc0[at] as f64 + dh[at] as f64 * o * (1.0 - tc * tc);
+                let want = [
+                    dct * t * i * (1.0 - i),
+                    dct * cp * f * (1.0 - f),
+                    dct * i * (1.0 - t * t),
+                    dh[at] as f64 * tc * o * (1.0 - o),
+                ];
+                for (dc, dg) in [(&dc1, &dg1), (&dc2, &dg2)] {
+                    assert!((dc[at] as f64 - dct * f).abs() < 2e-6, "dc at {r},{u}");
+                    for (blk, w) in want.iter().enumerate() {
+                        let got = dg[r * 4 * hd + blk * hd + u] as f64;
+                        assert!(
+                            (got - w).abs() < 2e-6,
+                            "d gate {blk} at {r},{u}: {got} vs {w}"
+                        );
+                    }
+                }
             }
         }
     }

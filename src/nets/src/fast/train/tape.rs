@@ -2,8 +2,7 @@
 //! over a block of rows and steps, and a linear layer followed by a ReLU.
 
 use super::params::{Linear, Lstm};
-use crate::activation::{sigmoid_f32, tanh_f32};
-use crate::fast::simd::{gemm_acc, gemm_tn_acc};
+use crate::fast::simd::{gemm_acc, gemm_tn_acc, lstm_cell, lstm_cell_backward};
 
 /// `v[..len]`, growing `v` if needed (contents unspecified).
 pub(super) fn buf(v: &mut Vec<f32>, len: usize) -> &mut [f32] {
@@ -125,18 +124,9 @@ impl LstmTape {
         let h_prev = &h_prev[t * rows * h..];
         gemm_acc(h_prev, rows, h, &p.w_hh_t, g4, gates);
         let (c_prev, c_next) = self.c.split_at_mut((t + 1) * rows * h);
-        let c_prev = &c_prev[t * rows * h..];
-        let (h_next, c_next) = (&mut h_next[..rows * h], &mut c_next[..rows * h]);
-        for r in 0..rows {
-            let g = &gates[r * g4..][..g4];
-            for u in 0..h {
-                let (i, f) = (sigmoid_f32(g[u]), sigmoid_f32(g[h + u]));
-                let (gg, o) = (tanh_f32(g[2 * h + u]), sigmoid_f32(g[3 * h + u]));
-                let cn = f * c_prev[r * h + u] + i * gg;
-                c_next[r * h + u] = cn;
-                h_next[r * h + u] = o * tanh_f32(cn);
-            }
-        }
+        let c_next = &mut c_next[..rows * h];
+        c_next.copy_from_slice(&c_prev[t * rows * h..]);
+        lstm_cell(gates, c_next, &mut h_next[..rows * h], rows, h);
     }
 
     /// The backward of step `t`: `dh` `(rows, h)` holds dL/dh_t on entry and dL/dh_{t−1} on exit
@@ -154,24 +144,17 @@ impl LstmTape {
         let (rows, h, g4) = (self.rows, p.h, 4 * p.h);
         let gates = &self.gates[t * rows * g4..][..rows * g4];
         let c_prev = &self.c[t * rows * h..][..rows * h];
+        let c_next = &self.c[(t + 1) * rows * h..][..rows * h];
         let dg = buf(&mut self.dgates, rows * g4);
-        for r in 0..rows {
-            let g = &gates[r * g4..][..g4];
-            let d = &mut dg[r * g4..][..g4];
-            for u in 0..h {
-                let (i, f) = (sigmoid_f32(g[u]), sigmoid_f32(g[h + u]));
-                let (gg, o) = (tanh_f32(g[2 * h + u]), sigmoid_f32(g[3 * h + u]));
-                let cp = c_prev[r * h + u];
-                let tc = tanh_f32(f * cp + i * gg);
-                let dhu = dh[r * h + u];
-                let dct = dc[r * h + u] + dhu * o * (1.0 - tc * tc);
-                d[u] = dct * gg * i * (1.0 - i);
-                d[h + u] = dct * cp * f * (1.0 - f);
-                d[2 * h + u] = dct * i * (1.0 - gg * gg);
-                d[3 * h + u] = dhu * tc * o * (1.0 - o);
-                dc[r * h + u] = dct * f;
-            }
-        }
+        lstm_cell_backward(
+            gates,
+            c_prev,
+            c_next,
+            &dh[..rows * h],
+            &mut dc[..rows * h],
+            dg,
+            h,
+        );
         let x = &self.x[t * rows * p.inp..][..rows * p.inp];
         let h_prev = &self.h[t * rows * h..][..rows * h];
         gemm_tn_acc(dg, g4, rows, x, p.inp, &mut grad.w_ih);
