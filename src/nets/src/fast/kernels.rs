@@ -10,7 +10,6 @@
 use super::madd::madd;
 use super::rational::{lstm_unit, sigmoid, tanh};
 
-
 /// `out (m, n) += a (m, k) · bt (k, n)`.
 ///
 /// Tiles of `MR` rows × 16 (then 8) columns are accumulated in registers over the whole `k` loop
