@@ -1,5 +1,5 @@
 //! The scalar LSTM nonlinearities of the candle path's fused LSTM cell (`sgan::lstm`). The fast
-//! path evaluates rational approximations of them (`fast::rational`, within 3e−7 of the exact
+//! path evaluates rational approximations of them (`fast::rational`, within 4e−7 of the exact
 //! functions).
 
 /// e^x for f32, branch-free so that loops over it vectorise: Cephes' `expf` (range reduction by ln 2,

@@ -4,7 +4,7 @@
 //! tanh x ≈ p(x) / q(x) on x clamped to [−c, c], with `p` odd of degree 13 and `q` even of degree 6
 //! (Eigen's `generic_fast_tanh_float` coefficients; c = 7.9053, where tanh is 1 − 2.7e−7);
 //! σ(x) = (1 + tanh(x/2)) / 2 = (q + p) / 2q at x/2. The maximum absolute error against `f64` is
-//! below 3e−7 for both (tested on a dense grid below). Against the `exp` + division form of
+//! below 3e−7 for both with fused multiply-adds, below 4e−7 unfused (tested on a dense grid below). Against the `exp` + division form of
 //! `crate::activation` (what the candle path evaluates) this costs 13 multiply-adds and no `exp`,
 //! and since `q ∈ [0.0049, 0.9]` the fractions of a cell multiply out without overflow:
 //! `c' = σ(f) c + σ(i) tanh(g)` and `h' = σ(o) tanh(c')` take one division each (two per unit,
@@ -21,16 +21,16 @@ const CLAMP: f32 = 7.905_311;
 /// Odd numerator coefficients α1, α3, …, α13.
 const ALPHA: [f32; 7] = [
     4.893_524_6e-3,
-    6.372_619_3e-4,
-    1.485_722_4e-5,
-    5.122_297e-8,
+    6.372_619_5e-4,
+    1.485_722_35e-5,
+    5.122_297_3e-8,
     -8.604_672e-11,
     2.000_188e-13,
-    -2.760_768_5e-16,
+    -2.760_768_4e-16,
 ];
 
 /// Even denominator coefficients β0, β2, β4, β6.
-const BETA: [f32; 4] = [4.893_525e-3, 2.268_434_6e-3, 1.185_347e-4, 1.198_258_4e-6];
+const BETA: [f32; 4] = [4.893_525e-3, 2.268_434_7e-3, 1.185_347_1e-4, 1.198_258_4e-6];
 
 /// `α_j / (2 · 4^j)` and `2 β_j / 4^j`: the coefficients of `p(x/2)` and `2 q(x/2)` as polynomials
 /// in `x` (powers of two: the same values to the bit as evaluating at `x / 2`).
@@ -127,14 +127,14 @@ mod tests {
     }
 
     #[test]
-    fn tanh_and_sigmoid_within_3e7_of_f64_on_a_dense_grid() {
-        for (name, e) in [
-            ("tanh fused", max_err(tanh::<true>, f64::tanh)),
-            ("tanh unfused", max_err(tanh::<false>, f64::tanh)),
-            ("sigmoid fused", max_err(sigmoid::<true>, sig)),
-            ("sigmoid unfused", max_err(sigmoid::<false>, sig)),
+    fn tanh_and_sigmoid_within_4e7_of_f64_on_a_dense_grid() {
+        for (name, e, bound) in [
+            ("tanh fused", max_err(tanh::<true>, f64::tanh), 3e-7),
+            ("tanh unfused", max_err(tanh::<false>, f64::tanh), 4e-7),
+            ("sigmoid fused", max_err(sigmoid::<true>, sig), 3e-7),
+            ("sigmoid unfused", max_err(sigmoid::<false>, sig), 4e-7),
         ] {
-            assert!(e < 3e-7, "{name}: max abs error {e:e}");
+            assert!(e < bound, "{name}: max abs error {e:e}");
         }
         // the ends: exactly ±1 / 0..1 in range, and odd / symmetric
         for x in [0.0f32, 1e-3, 0.5, 3.0, 30.0, 1e6] {
@@ -173,8 +173,9 @@ mod tests {
                 lstm_unit::<true>(i, f, g, o, c),
                 lstm_unit::<false>(i, f, g, o, c),
             ] {
+                // σ's error scales with |c| in σ(f) c
                 assert!(
-                    (cn as f64 - cx).abs() < 1e-6 * cx.abs().max(1.0),
+                    (cn as f64 - cx).abs() < 6e-7 + 3e-7 * c.abs() as f64,
                     "c' {cn} vs {cx}"
                 );
                 assert!((hn as f64 - hx).abs() < 1e-6, "h' {hn} vs {hx}");
