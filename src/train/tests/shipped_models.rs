@@ -21,10 +21,10 @@ struct ShippedSet {
 
 /// The shipped sets (update a set's tables with docs/results.md).
 const SHIPPED: &[ShippedSet] = &[
-    // "The fair comparison" (session 4, 500 iterations).
+    // "The fair comparison" (session 4, 500 iterations), re-scored by session 8's kernels.
     ShippedSet {
         dir: "models/results",
-        tables: &["runs/exp/table-session4.jsonl"],
+        tables: &["runs/exp/table-session8.jsonl"],
         source: |scene, pred, arch| format!("runs/exp/{scene}_{pred}_{arch}_s0.safetensors"),
     },
     // "The CV-residual recipe": the seed-0 leave-one-out models, test split, scene protocol.
