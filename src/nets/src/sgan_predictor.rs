@@ -204,6 +204,7 @@ impl Predictor for SganPredictor {
             .context(&final_h, &obs_traj, &scenes, weights.as_ref())?;
         // Decoder rows: job, sample, agent; each sample's noise vector repeated over its agents.
         let noise_dim = cfg.noise_dim;
+        let last: Vec<f32> = obs_rel.get(obs_len - 1)?.flatten_all()?.to_vec1()?;
         let mut row_agent = Vec::new();
         let mut noise = Vec::new();
         let mut job_noise = Vec::new();
@@ -212,9 +213,11 @@ impl Predictor for SganPredictor {
             job_noise.clear();
             packing::draw_noise(jobs[i].options, noise_dim, cfg.noise_std, &mut job_noise);
             for z in job_noise.chunks_exact(noise_dim) {
-                for a in 0..p as u32 {
-                    row_agent.push(offset + a);
-                    noise.extend_from_slice(z);
+                for a in offset..offset + p as u32 {
+                    row_agent.push(a);
+                    let at = a as usize * 2;
+                    let gate = cfg.noise_gate([last[at], last[at + 1]]);
+                    noise.extend(z.iter().map(|&x| x * gate));
                 }
             }
             offset += p as u32;

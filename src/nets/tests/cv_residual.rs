@@ -1,6 +1,7 @@
 //! The CV-residual decoding: a generator whose `hidden2pos` is zero (the trainer's start,
 //! `sgan::init::zero_residual_head`) predicts exactly constant velocity, through both serving
 //! paths; a standing agent stays put; and the residual is turned into each agent's heading frame.
+//! With speed-gated noise a standing agent gets one forecast in all samples.
 
 mod common;
 
@@ -30,6 +31,18 @@ fn scene() -> PreparedScene {
         num_agents: 3,
         positions,
         static_objects: Vec::new(),
+    }
+}
+
+/// A 12-step query of `sc` with `samples` samples and noise seed `seed`.
+fn job(sc: &PreparedScene, samples: usize, seed: u64) -> PredictJob<'_> {
+    PredictJob {
+        scene: sc,
+        options: PredictOptions {
+            samples,
+            horizon: 12,
+            seed,
+        },
     }
 }
 
@@ -66,14 +79,7 @@ fn an_untrained_residual_model_is_constant_velocity() -> TestResult {
     };
     let (candle, fast) = predictors(&cfg)?;
     let sc = scene();
-    let job = PredictJob {
-        scene: &sc,
-        options: PredictOptions {
-            samples: 5,
-            horizon: 12,
-            seed: 1,
-        },
-    };
+    let job = job(&sc, 5, 1);
     for p in [&candle as &dyn Predictor, &fast] {
         let out = p.predict_batch(&[job])?.remove(0);
         for k in 0..5 {
@@ -132,34 +138,12 @@ fn a_trained_residual_head_moves_away_from_cv_in_both_paths_alike() -> TestResul
         decoding: Decoding::CvResidual,
         ..SganConfig::sgan_20vp_20()
     };
-    let vars = VarMap::new();
-    Generator::new(
-        &cfg,
-        VarBuilder::from_varmap(&vars, DType::F32, &Device::Cpu),
-    )?;
-    reseed(&vars, 6)?;
-    let tensors = common::varmap_tensors(&vars)?;
-    let (candle0, _) = predictors(&cfg)?;
-    let candle = SganPredictor::from_tensors(candle0.spec().clone(), &cfg, None, tensors.clone())?;
-    let fast = FastSganPredictor::from_candle(&candle, &tensors)?;
+    let (candle, fast) = trained(&cfg, 6)?;
     let sc = scene();
-    let job = PredictJob {
-        scene: &sc,
-        options: PredictOptions {
-            samples: 3,
-            horizon: 12,
-            seed: 2,
-        },
-    };
+    let job = job(&sc, 3, 2);
     let a = candle.predict_batch(&[job])?.remove(0);
     let b = fast.predict_batch(&[job])?.remove(0);
-    let max = a
-        .positions
-        .iter()
-        .zip(&b.positions)
-        .map(|(p, q)| (p[0] - q[0]).abs().max((p[1] - q[1]).abs()))
-        .fold(0.0, f64::max);
-    assert!(max < 1e-4, "candle and fast differ by {max} m");
+    assert_close(&a.positions, &b.positions);
     let moved = a
         .positions
         .iter()
@@ -167,5 +151,68 @@ fn a_trained_residual_head_moves_away_from_cv_in_both_paths_alike() -> TestResul
         .step_by(3)
         .any(|q| (q[0] - 4.0).abs() > 1e-3);
     assert!(moved, "a random head should move the standing agent");
+    Ok(())
+}
+
+/// Both serving paths of a generator with SGAN's random init (`hidden2pos` not zeroed).
+fn trained(cfg: &SganConfig, seed: u64) -> TestResult<(SganPredictor, FastSganPredictor)> {
+    let vars = VarMap::new();
+    Generator::new(
+        cfg,
+        VarBuilder::from_varmap(&vars, DType::F32, &Device::Cpu),
+    )?;
+    reseed(&vars, seed)?;
+    let tensors = common::varmap_tensors(&vars)?;
+    let (candle0, _) = predictors(cfg)?;
+    let candle = SganPredictor::from_tensors(candle0.spec().clone(), cfg, None, tensors.clone())?;
+    let fast = FastSganPredictor::from_candle(&candle, &tensors)?;
+    Ok((candle, fast))
+}
+
+/// The candle and fast paths' positions agree to 1e-4 m.
+fn assert_close(a: &[[f64; 2]], b: &[[f64; 2]]) {
+    let max = a
+        .iter()
+        .zip(b)
+        .map(|(p, q)| (p[0] - q[0]).abs().max((p[1] - q[1]).abs()))
+        .fold(0.0, f64::max);
+    assert!(max < 1e-4, "candle and fast differ by {max} m");
+}
+
+/// Whether agent `a` (of 3) has the same forecast in every sample.
+fn one_forecast(positions: &[[f64; 2]], samples: usize, a: usize) -> bool {
+    let track = |k: usize| (0..12).map(move |t| positions[(k * 12 + t) * 3 + a]);
+    (1..samples).all(|k| track(k).eq(track(0)))
+}
+
+#[test]
+fn speed_gated_noise_gives_a_standing_agent_one_forecast_in_both_paths() -> TestResult {
+    let gated = SganConfig {
+        decoding: Decoding::CvResidual,
+        noise_gate_speed: 0.2,
+        ..SganConfig::sgan_20vp_20()
+    };
+    let sc = scene();
+    let job = job(&sc, 4, 3);
+    let (candle, fast) = trained(&gated, 8)?;
+    let a = candle.predict_batch(&[job])?.remove(0);
+    let b = fast.predict_batch(&[job])?.remove(0);
+    assert_close(&a.positions, &b.positions);
+    for out in [&a, &b] {
+        // agent 1 stands (gate 0); agents 0 and 2 walk faster than 0.2 m per step (gate 1)
+        assert!(one_forecast(&out.positions, 4, 1));
+        assert!(!one_forecast(&out.positions, 4, 0));
+        assert!(!one_forecast(&out.positions, 4, 2));
+    }
+    // the same weights without the gate spread the standing agent over the samples
+    let free = SganConfig {
+        noise_gate_speed: 0.0,
+        ..gated
+    };
+    let (candle, fast) = trained(&free, 8)?;
+    for p in [&candle as &dyn Predictor, &fast] {
+        let out = p.predict_batch(&[job])?.remove(0);
+        assert!(!one_forecast(&out.positions, 4, 1), "{}", p.spec().name);
+    }
     Ok(())
 }

@@ -146,6 +146,12 @@ fn configs() -> Vec<SganConfig> {
             });
         }
     }
+    // speed-gated noise (on real windows many agents are slower than 0.3 m per step)
+    out.push(SganConfig {
+        decoding: Decoding::CvResidual,
+        noise_gate_speed: 0.3,
+        ..SganConfig::neurosym()
+    });
     out
 }
 

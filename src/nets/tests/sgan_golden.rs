@@ -104,8 +104,8 @@ fn run_all() -> TestResult<Vec<(String, f32)>> {
             let final_h = g.generator.encode(obs_rel)?;
             let pool_h = g.generator.pool(&final_h, obs_traj, &scenes, None)?;
             let ctx = g.generator.context(&final_h, obs_traj, &scenes, None)?;
-            let h0 = g.generator.decoder_h0(&ctx, &noise, &scenes)?;
             let last_rel = obs_rel.get(obs_len - 1)?;
+            let h0 = g.generator.decoder_h0(&ctx, &noise, &scenes, &last_rel)?;
             let rel = g.generator.decode(&ctx, &noise, &scenes, &last_rel)?;
             let abs = relative_to_abs(&rel, &obs_traj.get(obs_len - 1)?)?;
             let fwd = g

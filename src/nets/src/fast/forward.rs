@@ -7,7 +7,7 @@
 
 use super::simd::{dot, gemm_acc, lstm_cell, max_rows, relu, relu_sub_rows};
 use super::weights::{FastWeights, PoolWeights};
-use crate::sgan::config::{Decoding, cv_residual};
+use crate::sgan::config::{Decoding, cv_residual, noise_gate};
 use crate::{Error, Result};
 
 /// Rows per encoder / decoder block.
@@ -385,6 +385,14 @@ impl FastSgan {
         gemm_acc(ctx, n, cd, &w.dec_whh_ctx_t, g4, dec_p);
     }
 
+    /// The factor of `agent`'s noise (`SganConfig::noise_gate`; 1 when the gate is off, which
+    /// leaves the step-0 gates exactly as without it).
+    fn noise_gate(&self, input: &BatchInput<'_>, n: usize, agent: usize) -> f32 {
+        let at = ((self.w.obs_len - 1) * n + agent) * 2;
+        let v = [input.obs_rel[at], input.obs_rel[at + 1]];
+        noise_gate(self.w.noise_gate_speed, v)
+    }
+
     /// The decoder over all rows: `scratch.out_rel` `(rows, steps, 2)`.
     fn decode(
         &self,
@@ -425,10 +433,12 @@ impl FastSgan {
         while r0 < rows {
             let b = BLOCK.min(rows - r0);
             for r in 0..b {
-                let pa = &dec_p[row_agent[r0 + r] as usize * g4..][..g4];
+                let agent = row_agent[r0 + r] as usize;
+                let pa = &dec_p[agent * g4..][..g4];
                 let qk = &dec_q[row_noise[r0 + r] as usize * g4..][..g4];
+                let gate = self.noise_gate(input, n, agent);
                 for ((o, &x), &y) in gates[r * g4..][..g4].iter_mut().zip(pa).zip(qk) {
-                    *o = x + y;
+                    *o = x + gate * y;
                 }
             }
             c[..b * hd].fill(0.0);

@@ -117,6 +117,8 @@ pub(super) struct FastWeights {
     pub b_pos: Vec<f32>,
     /// What `hidden2pos` gives (see [`crate::sgan::config::Decoding`]).
     pub decoding: Decoding,
+    /// Speed-gated noise (`SganConfig::noise_gate_speed`, 0 = off).
+    pub noise_gate_speed: f32,
 }
 
 /// A row-major f64 matrix, for the load-time products.
@@ -380,6 +382,7 @@ impl FastWeights {
             w_pos: w_pos.f32(),
             b_pos: to_f32(&b_pos),
             decoding: cfg.decoding,
+            noise_gate_speed: cfg.noise_gate_speed,
         })
     }
 }

@@ -85,6 +85,17 @@ pub fn cv_residual(v: [f32; 2], r: [f32; 2]) -> [f32; 2] {
     [v[0] + c * r[0] - s * r[1], v[1] + s * r[0] + c * r[1]]
 }
 
+/// The factor of an agent's z for its last observed displacement `v` under a speed gate `g`
+/// (m per step): `min(1, |v| / g)`, or exactly 1 when `g` ≤ 0 (no gate).
+#[inline]
+pub fn noise_gate(g: f32, v: [f32; 2]) -> f32 {
+    if g > 0.0 {
+        (v[0].hypot(v[1]) / g).min(1.0)
+    } else {
+        1.0
+    }
+}
+
 /// `(cos, sin)` of the heading of displacement `v` (`(1, 0)` below [`HEADING_MIN_SPEED`]).
 #[inline]
 pub fn heading(v: [f32; 2]) -> (f32, f32) {
@@ -137,6 +148,17 @@ pub struct SganConfig {
     /// sampling temperature, 1 unless chosen on the val split after training
     /// (`neurosym-train tune-noise`). Training always draws z ~ N(0, 1).
     pub noise_std: f32,
+    /// Speed-gated noise (0 = off, SGAN): each agent's z is scaled by `min(1, |v| / g)`, `v` its
+    /// last observed displacement (m per step), `g` this value, in training, serving and
+    /// evaluation alike; so an agent standing still gets (nearly) the same forecast in every
+    /// sample. See [`SganConfig::noise_gate`].
+    #[serde(skip_serializing_if = "is_zero")]
+    pub noise_gate_speed: f32,
+}
+
+/// `skip_serializing_if` for the fields whose 0 means "off" (old files stay as they were).
+fn is_zero(x: &f32) -> bool {
+    *x == 0.0
 }
 
 impl Default for SganConfig {
@@ -165,6 +187,7 @@ impl SganConfig {
             d_type: DiscriminatorType::Global,
             decoding: Decoding::Absolute,
             noise_std: 1.0,
+            noise_gate_speed: 0.0,
         }
     }
 
@@ -188,6 +211,13 @@ impl SganConfig {
     pub fn with_pred_len(mut self, pred_len: usize) -> Self {
         self.pred_len = pred_len;
         self
+    }
+
+    /// The factor of an agent's z for its last observed displacement `v`: `min(1, |v| / g)` with
+    /// `g` = [`SganConfig::noise_gate_speed`], or 1 when the gate is off.
+    #[inline]
+    pub fn noise_gate(&self, v: [f32; 2]) -> f32 {
+        noise_gate(self.noise_gate_speed, v)
     }
 
     /// Observed plus predicted steps (the discriminator's sequence length).
@@ -233,6 +263,12 @@ impl SganConfig {
             return Err(Error::Config(format!(
                 "noise_std must be finite and > 0, not {}",
                 self.noise_std
+            )));
+        }
+        if !(self.noise_gate_speed.is_finite() && self.noise_gate_speed >= 0.0) {
+            return Err(Error::Config(format!(
+                "noise_gate_speed must be finite and >= 0, not {}",
+                self.noise_gate_speed
             )));
         }
         if self.noise_dim >= self.decoder_h_dim_g {

@@ -141,8 +141,15 @@ impl Generator {
     /// The decoder's initial hidden state for K samples: `[ctx ; z]`, `(k·n, h_dec)`, sample-major.
     ///
     /// `noise` is `(k, S, noise_dim)` for global noise (one z per scene per sample) or `(k, n, noise_dim)`
-    /// for per-agent noise.
-    pub fn decoder_h0(&self, ctx: &Tensor, noise: &Tensor, scenes: &SceneIndex) -> Result<Tensor> {
+    /// for per-agent noise; `last_rel` `(n, 2)` the last observed displacements, which scale each
+    /// agent's z when the config gates the noise by speed ([`SganConfig::noise_gate`]).
+    pub fn decoder_h0(
+        &self,
+        ctx: &Tensor,
+        noise: &Tensor,
+        scenes: &SceneIndex,
+        last_rel: &Tensor,
+    ) -> Result<Tensor> {
         let n = scenes.num_agents();
         let c = self.cfg.context_out_dim();
         if ctx.dims() != [n, c] {
@@ -168,10 +175,26 @@ impl Generator {
             NoiseMixType::Global => noise.index_select(scenes.agent_scene(), 1)?,
             NoiseMixType::Ped => noise.clone(),
         };
+        let z = match self.noise_gates(last_rel)? {
+            // (k, n, d) * (1, n, 1)
+            Some(g) => z.broadcast_mul(&g.reshape((1, n, 1))?)?,
+            None => z,
+        };
         // (n, c) -> (k, n, c)
         let ctx = ctx.unsqueeze(0)?.broadcast_as((k, n, c))?;
         // (k, n, c) ++ (k, n, d) -> (k, n, h_dec) -> (k·n, h_dec)
         Ok(Tensor::cat(&[&ctx, &z], 2)?.reshape((k * n, c + d))?)
+    }
+
+    /// Each agent's noise factor `(n,)` from its last observed displacement `(n, 2)`, or `None`
+    /// when the config does not gate the noise.
+    fn noise_gates(&self, last_rel: &Tensor) -> Result<Option<Tensor>> {
+        let g = f64::from(self.cfg.noise_gate_speed);
+        if g <= 0.0 {
+            return Ok(None);
+        }
+        let speed = last_rel.sqr()?.sum(1)?.sqrt()?;
+        Ok(Some(speed.affine(1.0 / g, 0.0)?.clamp(0f32, 1f32)?))
     }
 
     /// Decodes K samples at once: `ctx` `(n, h_dec − noise_dim)`, `noise` as in [`Generator::decoder_h0`],
@@ -187,7 +210,7 @@ impl Generator {
         scenes: &SceneIndex,
         last_rel: &Tensor,
     ) -> Result<Tensor> {
-        let h0 = self.decoder_h0(ctx, noise, scenes)?;
+        let h0 = self.decoder_h0(ctx, noise, scenes, last_rel)?;
         let k = noise.dim(0)?;
         // (n, 2) -> (k·n, 2), sample-major
         let last_rel = last_rel.repeat((k, 1))?;

@@ -136,6 +136,10 @@ pub struct SganArgs {
     /// What the decoder's output means.
     #[arg(long, value_enum, default_value_t = DecodingArg::Absolute)]
     pub decoding: DecodingArg,
+    /// Speed-gated noise: scale each agent's z by min(1, |v| / this), v its last observed
+    /// displacement in metres per step (0 = off, as SGAN); see docs/training.md.
+    #[arg(long, default_value_t = 0.0)]
+    pub noise_gate_speed: f32,
     /// Rotate every training scene by a random angle (full circle) and mirror it with
     /// probability 1/2.
     #[arg(long)]

@@ -88,6 +88,7 @@ impl SganTrainer {
         };
         cfg.pred_len = args.pred_len;
         cfg.decoding = args.decoding.into();
+        cfg.noise_gate_speed = args.noise_gate_speed;
         ensure!(
             !(args.backend == Backend::Fast && args.discriminator == DiscriminatorArg::Relu),
             "--discriminator relu needs --backend candle (the fast step has no adversarial term)"
@@ -191,6 +192,12 @@ impl SganTrainer {
             ("val_history", serde_json::to_value(history)?),
         ] {
             recipe.insert(k.to_string(), v);
+        }
+        if a.noise_gate_speed > 0.0 {
+            recipe.insert(
+                "noise_gate_speed".into(),
+                serde_json::json!(a.noise_gate_speed),
+            );
         }
         Ok(recipe)
     }

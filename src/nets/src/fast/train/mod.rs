@@ -271,17 +271,20 @@ impl FastGeneratorStep {
         let (hd, nd, steps) = (p.dec.h, cfg.noise_dim, cfg.pred_len);
         let cd = hd - nd;
         let h0 = buf(&mut self.b.h0, n * hd);
+        let last = &batch.obs_rel[(cfg.obs_len - 1) * n * 2..][..n * 2];
         let mut a = 0;
         for (sc, &sz) in batch.sizes.iter().enumerate() {
             let z = &batch.noise[(sc * batch.samples + winners[sc]) * nd..][..nd];
             for _ in 0..sz {
                 h0[a * hd..][..cd].copy_from_slice(&self.fwd.ctx[a * cd..][..cd]);
-                h0[a * hd + cd..][..nd].copy_from_slice(z);
+                let gate = cfg.noise_gate([last[2 * a], last[2 * a + 1]]);
+                for (o, &x) in h0[a * hd + cd..][..nd].iter_mut().zip(z) {
+                    *o = gate * x;
+                }
                 a += 1;
             }
         }
         self.dec.start(&p.dec, n, steps, Some(h0));
-        let last = &batch.obs_rel[(cfg.obs_len - 1) * n * 2..][..n * 2];
         let out = buf(&mut self.b.out, steps * n * 2);
         for t in 0..steps {
             let x = self.dec.input_mut(&p.dec, t);
