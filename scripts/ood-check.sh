@@ -6,7 +6,8 @@
 # model with `neurosym score` on the JRDB café (data/jrdb: a robot's view of a café, 2.5 Hz, never
 # used to train or choose any SGAN-family model) through that server, at pred 12 and pred 8.
 # Usage: scripts/ood-check.sh [BIN_DIR]   (default target/release; the output is Markdown)
-#   DEFAULT_MODEL: the file served as `default` (default models/default.safetensors).
+#   DEFAULT_MODEL: the file served as `default` (default models/default.safetensors);
+#   DEFAULT8_MODEL: the file served as `default-8` (default models/default-8.safetensors).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin="${1:-target/release}"
@@ -15,7 +16,8 @@ work="$(mktemp -d)"
 trap 'kill "${server:-0}" 2>/dev/null || true; wait 2>/dev/null || true; rm -rf "$work"' EXIT
 mkdir -p "$work/models"
 cp "${DEFAULT_MODEL:-models/default.safetensors}" "$work/models/default.safetensors"
-[[ -f models/default-8.safetensors ]] && cp models/default-8.safetensors "$work/models/"
+default8="${DEFAULT8_MODEL:-models/default-8.safetensors}"
+[[ -f "$default8" ]] && cp "$default8" "$work/models/default-8.safetensors"
 for pred in 12 8; do
   for scene in eth hotel univ zara1 zara2; do
     cp "data/sgan-released/sgan-20v-20/${scene}_${pred}.safetensors" \

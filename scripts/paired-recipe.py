@@ -2,8 +2,9 @@
 """Paired differences between the recipe's variants, from the JSON lines of scripts/recipe-table.sh.
 
 Rows named "<variant> recipe, seed <n>" are paired by scene and training seed (the same data, the
-same seed, only the architecture differs): each variant against SGAN, and NeuroSyM-SGAN against
-constant alpha (the QTC weighting alone). Negative = the first model better. Prints Markdown;
+same seed, only the architecture differs): each variant against SGAN, NeuroSyM-SGAN against
+constant alpha (the QTC weighting alone), and the speed-gated NeuroSyM-SGAN (G = 0.2) against the
+ungated one. Negative = the first model better. Prints Markdown;
 prints nothing when no pair exists.
 Usage: python3 scripts/paired-recipe.py runs/recipe/table-test-12-scene.jsonl
 """
@@ -14,8 +15,10 @@ import statistics as st
 import sys
 
 ROW = re.compile(r"^(.*) recipe, seed (\d+)$")
-NAMES = {"NeuroSyM-SGAN": "NeuroSyM-SGAN", "sgan": "SGAN", "neurosym-sgan-const": "const-alpha"}
-PAIRS = [("NeuroSyM-SGAN", "sgan"), ("neurosym-sgan-const", "sgan"), ("NeuroSyM-SGAN", "neurosym-sgan-const")]
+NAMES = {"NeuroSyM-SGAN": "NeuroSyM-SGAN", "sgan": "SGAN", "neurosym-sgan-const": "const-alpha",
+         "gate0.2": "gated (G = 0.2)"}
+PAIRS = [("NeuroSyM-SGAN", "sgan"), ("neurosym-sgan-const", "sgan"), ("NeuroSyM-SGAN", "neurosym-sgan-const"),
+         ("gate0.2", "NeuroSyM-SGAN")]
 
 runs = collections.defaultdict(dict)  # variant -> (scene, seed) -> line
 for line in open(sys.argv[1]):

@@ -8,7 +8,8 @@
 # Usage: scripts/recipe-table.sh SPLIT PRED
 #   SPLIT: val or test; PRED: 8 or 12.
 #   SEEDS (default "0 1 2"): the recipe's training seeds (runs/recipe/{scene}_{pred}_recipe_s{seed}).
-#   ARCHS (default "sgan neurosym-sgan-const"): the recipe with other architectures, seeds SEEDS
+#   ARCHS (default "sgan neurosym-sgan-const gate0.2"): the recipe with other architectures (or
+#     variants: gate0.2 is NeuroSyM-SGAN with --noise-gate-speed 0.2), seeds SEEDS
 #     (runs/recipe/{scene}_{pred}_recipe_{arch}_s{seed}); missing files give "—".
 #   SCENES, BIN (the neurosym-train binary), PROTOCOL (scene or agent), JSONL.
 #   TABLE_ONLY=1: no evaluation, only the Markdown of an existing JSONL.
@@ -21,7 +22,7 @@ jsonl="${JSONL:-runs/recipe/table-$split-$pred-$protocol.jsonl}"
 export RAYON_NUM_THREADS=1
 read -r -a scenes <<< "${SCENES:-eth hotel univ zara1 zara2}"
 read -r -a seeds <<< "${SEEDS:-0 1 2}"
-read -r -a archs <<< "${ARCHS:-sgan neurosym-sgan-const}"
+read -r -a archs <<< "${ARCHS:-sgan neurosym-sgan-const gate0.2}"
 
 # The rows: "name|model (with {scene} and {pred})|samples".
 rows=(
