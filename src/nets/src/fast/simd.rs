@@ -60,135 +60,98 @@ pub fn level() -> SimdLevel {
     })
 }
 
-#[cfg(target_arch = "x86_64")]
-mod avx2 {
-    use super::k;
+/// A module of every kernel compiled with the target features `$features`, the gemm kernels with
+/// `$lanes` independent accumulator vectors.
+macro_rules! target_build {
+    ($name:ident, $features:literal, $lanes:literal) => {
+        #[cfg(target_arch = "x86_64")]
+        mod $name {
+            use super::k;
 
-    #[target_feature(enable = "avx2,fma")]
-    pub(super) fn gemm_acc(a: &[f32], m: usize, kd: usize, bt: &[f32], n: usize, out: &mut [f32]) {
-        k::gemm_acc::<true, 4>(a, m, kd, bt, n, out);
-    }
+            #[target_feature(enable = $features)]
+            pub(super) fn gemm_acc(
+                a: &[f32],
+                m: usize,
+                kd: usize,
+                bt: &[f32],
+                n: usize,
+                out: &mut [f32],
+            ) {
+                k::gemm_acc::<true, $lanes>(a, m, kd, bt, n, out);
+            }
 
-    #[target_feature(enable = "avx2,fma")]
-    pub(super) fn gemm_tn_acc(
-        a: &[f32],
-        m: usize,
-        kd: usize,
-        b: &[f32],
-        n: usize,
-        out: &mut [f32],
-    ) {
-        k::gemm_tn_acc::<true, 4>(a, m, kd, b, n, out);
-    }
+            #[target_feature(enable = $features)]
+            pub(super) fn gemm_tn_acc(
+                a: &[f32],
+                m: usize,
+                kd: usize,
+                b: &[f32],
+                n: usize,
+                out: &mut [f32],
+            ) {
+                k::gemm_tn_acc::<true, $lanes>(a, m, kd, b, n, out);
+            }
 
-    #[target_feature(enable = "avx2,fma")]
-    pub(super) fn lstm_cell(gates: &[f32], c: &mut [f32], h: &mut [f32], rows: usize, hd: usize) {
-        k::lstm_cell::<true>(gates, c, h, rows, hd);
-    }
+            #[target_feature(enable = $features)]
+            pub(super) fn lstm_cell(
+                gates: &[f32],
+                c: &mut [f32],
+                h: &mut [f32],
+                rows: usize,
+                hd: usize,
+            ) {
+                k::lstm_cell::<true>(gates, c, h, rows, hd);
+            }
 
-    #[target_feature(enable = "avx2,fma")]
-    pub(super) fn lstm_cell_backward(
-        gates: &[f32],
-        c_prev: &[f32],
-        c_next: &[f32],
-        dh: &[f32],
-        dc: &mut [f32],
-        dg: &mut [f32],
-        hd: usize,
-    ) {
-        k::lstm_cell_backward::<true>(gates, c_prev, c_next, dh, dc, dg, hd);
-    }
+            #[target_feature(enable = $features)]
+            pub(super) fn lstm_cell_backward(
+                gates: &[f32],
+                c_prev: &[f32],
+                c_next: &[f32],
+                dh: &[f32],
+                dc: &mut [f32],
+                dg: &mut [f32],
+                hd: usize,
+            ) {
+                k::lstm_cell_backward::<true>(gates, c_prev, c_next, dh, dc, dg, hd);
+            }
 
-    #[target_feature(enable = "avx2,fma")]
-    pub(super) fn dot(a: &[f32], b: &[f32]) -> f32 {
-        k::dot::<true>(a, b)
-    }
+            #[target_feature(enable = $features)]
+            pub(super) fn dot(a: &[f32], b: &[f32]) -> f32 {
+                k::dot::<true>(a, b)
+            }
 
-    #[target_feature(enable = "avx2,fma")]
-    pub(super) fn relu_sub_rows(u: &[f32], v_i: &[f32], out: &mut [f32], p: usize, hid: usize) {
-        k::relu_sub_rows(u, v_i, out, p, hid);
-    }
+            #[target_feature(enable = $features)]
+            pub(super) fn relu_sub_rows(
+                u: &[f32],
+                v_i: &[f32],
+                out: &mut [f32],
+                p: usize,
+                hid: usize,
+            ) {
+                k::relu_sub_rows(u, v_i, out, p, hid);
+            }
 
-    #[target_feature(enable = "avx2,fma")]
-    pub(super) fn relu(x: &mut [f32]) {
-        k::relu(x);
-    }
+            #[target_feature(enable = $features)]
+            pub(super) fn relu(x: &mut [f32]) {
+                k::relu(x);
+            }
 
-    #[target_feature(enable = "avx2,fma")]
-    pub(super) fn max_rows(y: &[f32], out: &mut [f32], p: usize, width: usize) {
-        k::max_rows(y, out, p, width);
-    }
+            #[target_feature(enable = $features)]
+            pub(super) fn max_rows(y: &[f32], out: &mut [f32], p: usize, width: usize) {
+                k::max_rows(y, out, p, width);
+            }
 
-    #[target_feature(enable = "avx2,fma")]
-    pub(super) fn fma_probe(iters: usize, seed: f32) -> f32 {
-        k::fma_probe::<true>(iters, seed)
-    }
+            #[target_feature(enable = $features)]
+            pub(super) fn fma_probe(iters: usize, seed: f32) -> f32 {
+                k::fma_probe::<true>(iters, seed)
+            }
+        }
+    };
 }
 
-#[cfg(target_arch = "x86_64")]
-mod avx512 {
-    use super::k;
-
-    #[target_feature(enable = "avx512f,avx2,fma")]
-    pub(super) fn gemm_acc(a: &[f32], m: usize, kd: usize, bt: &[f32], n: usize, out: &mut [f32]) {
-        k::gemm_acc::<true, 8>(a, m, kd, bt, n, out);
-    }
-
-    #[target_feature(enable = "avx512f,avx2,fma")]
-    pub(super) fn gemm_tn_acc(
-        a: &[f32],
-        m: usize,
-        kd: usize,
-        b: &[f32],
-        n: usize,
-        out: &mut [f32],
-    ) {
-        k::gemm_tn_acc::<true, 8>(a, m, kd, b, n, out);
-    }
-
-    #[target_feature(enable = "avx512f,avx2,fma")]
-    pub(super) fn lstm_cell(gates: &[f32], c: &mut [f32], h: &mut [f32], rows: usize, hd: usize) {
-        k::lstm_cell::<true>(gates, c, h, rows, hd);
-    }
-
-    #[target_feature(enable = "avx512f,avx2,fma")]
-    pub(super) fn lstm_cell_backward(
-        gates: &[f32],
-        c_prev: &[f32],
-        c_next: &[f32],
-        dh: &[f32],
-        dc: &mut [f32],
-        dg: &mut [f32],
-        hd: usize,
-    ) {
-        k::lstm_cell_backward::<true>(gates, c_prev, c_next, dh, dc, dg, hd);
-    }
-
-    #[target_feature(enable = "avx512f,avx2,fma")]
-    pub(super) fn dot(a: &[f32], b: &[f32]) -> f32 {
-        k::dot::<true>(a, b)
-    }
-
-    #[target_feature(enable = "avx512f,avx2,fma")]
-    pub(super) fn relu_sub_rows(u: &[f32], v_i: &[f32], out: &mut [f32], p: usize, hid: usize) {
-        k::relu_sub_rows(u, v_i, out, p, hid);
-    }
-
-    #[target_feature(enable = "avx512f,avx2,fma")]
-    pub(super) fn relu(x: &mut [f32]) {
-        k::relu(x);
-    }
-
-    #[target_feature(enable = "avx512f,avx2,fma")]
-    pub(super) fn max_rows(y: &[f32], out: &mut [f32], p: usize, width: usize) {
-        k::max_rows(y, out, p, width);
-    }
-
-    #[target_feature(enable = "avx512f,avx2,fma")]
-    pub(super) fn fma_probe(iters: usize, seed: f32) -> f32 {
-        k::fma_probe::<true>(iters, seed)
-    }
-}
+target_build!(avx2, "avx2,fma", 4);
+target_build!(avx512, "avx512f,avx2,fma", 8);
 
 /// Calls the `avx512::` or `avx2::` build of a kernel when [`level`] says so, else the portable
 /// expression.
