@@ -1,14 +1,16 @@
 //! The CV-residual decoding: a generator whose `hidden2pos` is zero (the trainer's start,
 //! `sgan::init::zero_residual_head`) predicts exactly constant velocity, through both serving
 //! paths; a standing agent stays put; and the residual is turned into each agent's heading frame.
-//! With speed-gated noise a standing agent gets one forecast in all samples.
+//! With speed-gated noise a standing agent gets one forecast in all samples, also with the shipped
+//! default model.
 
 mod common;
 
 use candle_core::{DType, Device};
 use candle_nn::{VarBuilder, VarMap};
 use common::{TestResult, reseed};
-use neurosym_nets::fast::FastSganPredictor;
+use neurosym_nets::fast::{FastSganPredictor, InferenceBackend};
+use neurosym_nets::loader::predictor_from_bytes_with;
 use neurosym_nets::predictor::{
     Architecture, ModelSpec, PredictJob, PredictOptions, Predictor, PreparedScene,
 };
@@ -213,6 +215,30 @@ fn speed_gated_noise_gives_a_standing_agent_one_forecast_in_both_paths() -> Test
     for p in [&candle as &dyn Predictor, &fast] {
         let out = p.predict_batch(&[job])?.remove(0);
         assert!(!one_forecast(&out.positions, 4, 1), "{}", p.spec().name);
+    }
+    Ok(())
+}
+
+/// Issue 14: the shipped default (speed-gated, G = 0.2) gives a person standing still one forecast
+/// in every sample, through both serving paths, and keeps it near where it stood.
+#[test]
+fn the_shipped_default_keeps_a_standing_person_in_place() -> TestResult {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/default.safetensors");
+    let bytes = std::fs::read(&path)?;
+    let sc = scene();
+    for backend in [InferenceBackend::Fast, InferenceBackend::Candle] {
+        let p = predictor_from_bytes_with("default", &bytes, backend)?;
+        let out = p.predict_batch(&[job(&sc, 20, 4)])?.remove(0);
+        assert!(one_forecast(&out.positions, 20, 1), "{backend:?}");
+        let end = out.positions[11 * 3 + 1];
+        let moved = (end[0] - 4.0).hypot(end[1] + 1.0);
+        assert!(
+            moved < 0.5,
+            "{backend:?}: the standing agent ends {moved} m away"
+        );
+        // the walkers keep their spread
+        assert!(!one_forecast(&out.positions, 20, 0), "{backend:?}");
     }
     Ok(())
 }
