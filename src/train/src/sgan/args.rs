@@ -7,7 +7,7 @@ use neurosym_nets::predictor::Architecture;
 use neurosym_nets::sgan::config::Decoding;
 use serde::Serialize;
 
-use super::step::GeneratorRecipe;
+use super::step::{GeneratorRecipe, Scores};
 use crate::qtc_args::QtcArgs;
 use crate::run_args::RunArgs;
 
@@ -71,9 +71,23 @@ pub enum DiscriminatorArg {
     /// SGAN's, with the final ReLU of the original: a D step every iteration and the adversarial
     /// term in the G loss (candle backend only).
     Relu,
+    /// SGAN's without the final ReLU on its score, so BCE reads a logit and D never goes inert:
+    /// a D step every iteration and the adversarial term in the G loss (candle backend only).
+    Linear,
     /// No discriminator: the generator learns from the variety loss alone (what the original's
     /// inert discriminator amounts to; docs/training.md).
     Off,
+}
+
+impl DiscriminatorArg {
+    /// How the D step and the adversarial term read D's scores; `None` for no discriminator.
+    pub fn scores(self) -> Option<Scores> {
+        match self {
+            Self::Relu => Some(Scores::Relu),
+            Self::Linear => Some(Scores::Logits),
+            Self::Off => None,
+        }
+    }
 }
 
 /// Which generator state the model file holds (`--keep`).
@@ -167,7 +181,7 @@ impl SganArgs {
             best_k: self.best_k,
             l2_weight: self.l2_weight,
             clip_g: self.clip_g,
-            adversarial: self.discriminator == DiscriminatorArg::Relu,
+            adversarial: self.discriminator.scores(),
         }
     }
 }

@@ -6,7 +6,9 @@
 //! samples in the batch dimension, relative displacements) × `l2_weight` plus the adversarial
 //! bce(fake of the last sample, y_g), y_g ~ U(0.7, 1.2), gradient 2-norm clipped at `clip_g`.
 //! Where D is inert (every logit < 0, so its ReLU output and every gradient through it are exactly
-//! 0; docs/training.md) the backward through D is skipped: the result is the same bits.
+//! 0; docs/training.md) the backward through D is skipped: the result is the same bits. With
+//! [`Scores::Logits`] (`--discriminator linear`) the scores are the logits themselves and D is
+//! never inert.
 
 use anyhow::Result;
 use candle_core::{Device, Tensor};
@@ -37,8 +39,29 @@ pub struct GeneratorRecipe {
     pub l2_weight: f64,
     /// Gradient 2-norm clip; 0 = off.
     pub clip_g: f64,
-    /// Whether the G loss has the adversarial term (`--discriminator relu`).
-    pub adversarial: bool,
+    /// The adversarial term of the G loss and how D's scores are read (`--discriminator relu`
+    /// or `linear`); `None`: no adversarial term (`--discriminator off`).
+    pub adversarial: Option<Scores>,
+}
+
+/// How the discriminator's scores come out of its classifier's last Linear (`--discriminator`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scores {
+    /// `relu(logits)`, the original's (spec §6.5): ≥ 0, so BCE never sees a negative logit,
+    /// and D goes inert once every logit is < 0.
+    Relu,
+    /// The logits themselves: BCE reads them as logits, as it expects, and D never goes inert.
+    Logits,
+}
+
+impl Scores {
+    /// The scores of `logits` `(n, 1)`, and whether every gradient through them is exactly zero.
+    fn of(self, logits: &Tensor) -> Result<(Tensor, bool)> {
+        match self {
+            Self::Relu => Ok((logits.relu()?, all_negative(logits)?)),
+            Self::Logits => Ok((logits.clone(), false)),
+        }
+    }
 }
 
 /// How the generator's training step is computed. The trainer calls [`GeneratorStep::step`] once
@@ -75,10 +98,12 @@ impl GeneratorStep for CandleGeneratorStep {
         let (cfg, recipe) = (&self.cfg, &self.recipe);
         let z = noise(rng, recipe.best_k, b.scenes.num_scenes(), cfg.noise_dim)?;
         let y_fake = rng.uniform(0.7, 1.2) as f32;
-        let (l2, adv, adv_inert) = g_losses(m, b, cfg, recipe.l2_weight, &z, y_fake)?;
+        // Without the term the loss is still reported, read as the original reads it.
+        let scores = recipe.adversarial.unwrap_or(Scores::Relu);
+        let (l2, adv, adv_inert) = g_losses(m, b, cfg, recipe.l2_weight, scores, &z, y_fake)?;
         // Where D is inert on the fake batch the adversarial gradient is exactly zero; adding it
         // changes no bit of the sum, so only the variety loss is back-propagated.
-        let loss = if adv_inert || !recipe.adversarial {
+        let loss = if adv_inert || recipe.adversarial.is_none() {
             l2.clone()
         } else {
             (&l2 + &adv)?
@@ -93,12 +118,13 @@ impl GeneratorStep for CandleGeneratorStep {
 }
 
 /// One discriminator step on batch `b`: fake futures from G (one sample, detached), D loss on
-/// real and fake, Adam. Draws the noise `(1, scenes, noise_dim)` then the label y_r from `rng`.
-/// Returns the D loss.
+/// real and fake scores read as `scores` says, Adam. Draws the noise `(1, scenes, noise_dim)`
+/// then the label y_r from `rng`. Returns the D loss.
 pub fn discriminator_step(
     m: &mut Models,
     b: &Batch,
     cfg: &SganConfig,
+    scores: Scores,
     rng: &mut Rng,
 ) -> Result<f64> {
     let z = noise(rng, 1, b.scenes.num_scenes(), cfg.noise_dim)?;
@@ -113,8 +139,10 @@ pub fn discriminator_step(
     let logits_fake = m.d.forward_logits(&traj_fake, &traj_fake_rel, &b.scenes)?;
     let logits_real = m.d.forward_logits(&traj_real, &traj_real_rel, &b.scenes)?;
     let y_real = rng.uniform(0.7, 1.2) as f32;
-    let loss = discriminator_loss(&logits_real.relu()?, &logits_fake.relu()?, y_real)?;
-    if all_negative(&logits_real)? && all_negative(&logits_fake)? {
+    let (scores_real, real_inert) = scores.of(&logits_real)?;
+    let (scores_fake, fake_inert) = scores.of(&logits_fake)?;
+    let loss = discriminator_loss(&scores_real, &scores_fake, y_real)?;
+    if real_inert && fake_inert {
         // D is inert on this batch: every gradient is exactly zero (see
         // Discriminator::forward_logits). Step with explicit zeros, which is what the backward
         // would have produced (D's moments decay), without paying for it.
@@ -130,8 +158,8 @@ fn all_negative(t: &Tensor) -> Result<bool> {
     Ok(t.flatten_all()?.max(0)?.to_scalar::<f32>()? < 0.0)
 }
 
-/// The G losses (variety × `l2_weight`, adversarial) for noise `z` `(k, S, noise_dim)`, and
-/// whether D is inert on the adversarial sample.
+/// The G losses (variety × `l2_weight`, adversarial with D's `scores`) for noise `z`
+/// `(k, S, noise_dim)`, and whether D is inert on the adversarial sample.
 ///
 /// The variety loss is a min over the k samples per scene, so its gradient is the gradient of the
 /// winning sample alone. All k are decoded without a graph (detached context) to find the winners;
@@ -144,6 +172,7 @@ fn g_losses(
     b: &Batch,
     cfg: &SganConfig,
     l2_weight: f64,
+    scores: Scores,
     z: &Tensor,
     y_fake: f32,
 ) -> Result<(Tensor, Tensor, bool)> {
@@ -166,7 +195,7 @@ fn g_losses(
     let best_rel = picked_rel.narrow(1, 0, n)?;
     let l2 = (variety_loss(&best_rel, &b.pred_gt_rel, None, &b.scenes)? * l2_weight)?;
     let last_rel = picked_rel.narrow(1, n, n)?;
-    let (adv, inert) = adversarial(m, b, cfg, &last_rel, y_fake)?;
+    let (adv, inert) = adversarial(m, b, cfg, scores, &last_rel, y_fake)?;
     Ok((l2, adv, inert))
 }
 
@@ -192,12 +221,13 @@ fn winners_then_last(per_scene: &[Vec<f32>], z: &Tensor) -> Result<Tensor> {
     Ok(Tensor::from_vec(z_pick, (2, s, d), &Device::Cpu)?)
 }
 
-/// The adversarial G loss of one sample `fake_rel` `(pred_len, n, 2)`, and whether D is inert on
-/// it (every logit < 0, so its gradient is exactly zero).
+/// The adversarial G loss of one sample `fake_rel` `(pred_len, n, 2)` with D's `scores`, and
+/// whether D is inert on it (so its gradient is exactly zero).
 fn adversarial(
     m: &Models,
     b: &Batch,
     cfg: &SganConfig,
+    scores: Scores,
     fake_rel: &Tensor,
     y_fake: f32,
 ) -> Result<(Tensor, bool)> {
@@ -205,8 +235,8 @@ fn adversarial(
     let traj_fake = Tensor::cat(&[&b.obs_traj, &fake], 0)?;
     let traj_fake_rel = Tensor::cat(&[&b.obs_rel, fake_rel], 0)?;
     let logits = m.d.forward_logits(&traj_fake, &traj_fake_rel, &b.scenes)?;
-    let inert = all_negative(&logits)?;
-    Ok((generator_adversarial_loss(&logits.relu()?, y_fake)?, inert))
+    let (scores, inert) = scores.of(&logits)?;
+    Ok((generator_adversarial_loss(&scores, y_fake)?, inert))
 }
 
 /// [`g_losses`] the direct way, back-propagating through all k samples: the reference its test
@@ -230,7 +260,7 @@ fn g_losses_all_k(
         m.g.decode(&ctx, z, &b.scenes, &b.obs_rel.get(cfg.obs_len - 1)?)?;
     let l2 = (variety_loss(&fake_rel, &b.pred_gt_rel, None, &b.scenes)? * l2_weight)?;
     let last_rel = fake_rel.narrow(1, (k - 1) * n, n)?;
-    let (adv, _) = adversarial(m, b, cfg, &last_rel, y_fake)?;
+    let (adv, _) = adversarial(m, b, cfg, Scores::Relu, &last_rel, y_fake)?;
     Ok((l2, adv))
 }
 #[cfg(test)]
@@ -262,12 +292,7 @@ mod tests {
         let mut rng = Rng::new(5);
         let m = Models::new(&cfg, 1e-3, 1e-3, &mut rng).expect("models");
         // Make D inert the way training does: the classifier's last bias far below zero.
-        let bias = named_vars(&m.d_vars)
-            .expect("vars")
-            .into_iter()
-            .find(|(name, _)| name == "real_classifier.2.bias")
-            .expect("last classifier bias")
-            .1;
+        let bias = last_bias(&m);
         bias.set(&Tensor::new(&[-100f32], &Device::Cpu).expect("bias"))
             .expect("set bias");
         let traj = Tensor::cat(&[&b.obs_traj, &b.pred_gt], 0).expect("traj");
@@ -305,6 +330,49 @@ mod tests {
         assert_eq!(seen, total, "D variables without a gradient");
     }
 
+    /// D's last classifier bias (the one that makes it inert when far below zero).
+    fn last_bias(m: &Models) -> candle_core::Var {
+        named_vars(&m.d_vars)
+            .expect("vars")
+            .into_iter()
+            .find(|(name, _)| name == "real_classifier.2.bias")
+            .expect("last classifier bias")
+            .1
+    }
+
+    /// With every logit far below zero the original D (ReLU scores) learns nothing from a D
+    /// step; without the ReLU (`--discriminator linear`) it learns, and the G loss gets an
+    /// adversarial gradient.
+    #[test]
+    fn linear_discriminator_learns_where_the_relu_one_is_inert() {
+        let (b, cfg) = hotel_batch();
+        for (scores, learns) in [(Scores::Relu, false), (Scores::Logits, true)] {
+            let mut rng = Rng::new(5);
+            let mut m = Models::new(&cfg, 1e-3, 1e-3, &mut rng).expect("models");
+            let bias = last_bias(&m);
+            bias.set(&Tensor::new(&[-100f32], &Device::Cpu).expect("bias"))
+                .expect("set bias");
+            discriminator_step(&mut m, &b, &cfg, scores, &mut rng).expect("D step");
+            let after = bias.as_tensor().to_vec1::<f32>().expect("bias")[0];
+            assert_eq!(after != -100.0, learns, "{scores:?}: bias {after}");
+            let z = noise(&mut rng, 4, b.scenes.num_scenes(), cfg.noise_dim).expect("noise");
+            let (_, adv, inert) = g_losses(&m, &b, &cfg, 1.0, scores, &z, 0.9).expect("losses");
+            assert_eq!(inert, !learns, "{scores:?}");
+            let grads = adv.backward().expect("backward");
+            let encoder = named_vars(&m.g_vars)
+                .expect("vars")
+                .into_iter()
+                .find(|(name, _)| name.starts_with("encoder."))
+                .expect("an encoder variable")
+                .1;
+            let g = grads
+                .get(encoder.as_tensor())
+                .expect("adversarial gradient");
+            let max = max_abs_diff(g, &g.zeros_like().expect("zeros"));
+            assert_eq!(max > 0.0, learns, "{scores:?}: |grad| {max}");
+        }
+    }
+
     fn hotel_batch() -> (Batch, SganConfig) {
         let root = data_root(None);
         let windows = WindowSet::eth_ucy(
@@ -340,7 +408,8 @@ mod tests {
         let mut rng = Rng::new(3);
         let m = Models::new(&cfg, 1e-3, 1e-3, &mut rng).expect("models");
         let z = noise(&mut rng, 20, b.scenes.num_scenes(), cfg.noise_dim).expect("noise");
-        let (l2_a, adv_a, _) = g_losses(&m, &b, &cfg, 1.0, &z, 0.9).expect("winner losses");
+        let (l2_a, adv_a, _) =
+            g_losses(&m, &b, &cfg, 1.0, Scores::Relu, &z, 0.9).expect("winner losses");
         let (l2_b, adv_b) = g_losses_all_k(&m, &b, &cfg, 1.0, &z, 0.9).expect("all-k losses");
         let (la, lb) = (
             l2_a.to_scalar::<f32>().expect("l2"),

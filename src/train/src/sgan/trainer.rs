@@ -23,7 +23,9 @@ use super::best::BestState;
 use super::data::SganData;
 use super::fast_step::FastStep;
 use super::models::Models;
-use super::step::{CandleGeneratorStep, GeneratorRecipe, GeneratorStep, discriminator_step};
+use super::step::{
+    CandleGeneratorStep, GeneratorRecipe, GeneratorStep, Scores, discriminator_step,
+};
 use super::validation::{ValRecord, validate_one_sample};
 use crate::augment::Transform;
 use crate::batch::{Batch, Loader, Sample, collate};
@@ -63,9 +65,9 @@ pub struct SganTrainer {
     data: SganData,
     iterations: u64,
     models: Models,
-    /// Whether each iteration starts with a D step (the recipe's; a run without one never
-    /// touches D's weights and draws nothing for it).
-    train_discriminator: bool,
+    /// Whether each iteration starts with a D step, and how it reads D's scores (the recipe's; a
+    /// run without one never touches D's weights and draws nothing for it).
+    discriminator: Option<Scores>,
     /// How the G step is computed (`--backend`).
     generator_step: Box<dyn GeneratorStep>,
     /// The best validated generator (`--keep best-val`) and its tensors.
@@ -90,8 +92,9 @@ impl SganTrainer {
         cfg.decoding = args.decoding.into();
         cfg.noise_gate_speed = args.noise_gate_speed;
         ensure!(
-            !(args.backend == Backend::Fast && args.discriminator == DiscriminatorArg::Relu),
-            "--discriminator relu needs --backend candle (the fast step has no adversarial term)"
+            args.backend == Backend::Candle || args.discriminator == DiscriminatorArg::Off,
+            "--discriminator {} needs --backend candle (the fast step has no adversarial term)",
+            format!("{:?}", args.discriminator).to_lowercase()
         );
         let data = SganData::load(args, &cfg, qtc, alpha_mode)?;
         // Social GAN: int(num_epochs * len(train scenes) / batch_size / d_steps), d_steps = 1.
@@ -114,7 +117,7 @@ impl SganTrainer {
             data,
             iterations,
             models,
-            train_discriminator: args.discriminator == DiscriminatorArg::Relu,
+            discriminator: args.discriminator.scores(),
             generator_step,
             best: None,
         })
@@ -130,7 +133,7 @@ impl SganTrainer {
     /// Skips the D step of every iteration: D keeps its initial weights, and neither a batch nor
     /// noise is drawn for it (so the run's RNG stream differs from a run with D steps).
     pub fn without_discriminator_step(mut self) -> Self {
-        self.train_discriminator = false;
+        self.discriminator = None;
         self
     }
 
@@ -304,6 +307,9 @@ impl Trainable for SganTrainer {
     fn describe(&self) -> String {
         let d = match self.args.discriminator {
             DiscriminatorArg::Relu => "discriminator trained every iteration",
+            DiscriminatorArg::Linear => {
+                "discriminator without its final ReLU (logit scores) trained every iteration"
+            }
             DiscriminatorArg::Off => {
                 "discriminator off: no D step and no adversarial term (the original's D is inert)"
             }
@@ -320,9 +326,9 @@ impl Trainable for SganTrainer {
 
     fn step(&mut self, iteration: u64, loader: &mut Loader, rng: &mut Rng) -> Result<StepLosses> {
         let mut losses = StepLosses::default();
-        if self.train_discriminator {
+        if let Some(scores) = self.discriminator {
             let b = self.next_batch(loader, rng)?;
-            losses.d = discriminator_step(&mut self.models, &b, &self.cfg, rng)?;
+            losses.d = discriminator_step(&mut self.models, &b, &self.cfg, scores, rng)?;
         }
         let b = self.next_batch(loader, rng)?;
         let g = self.generator_step.step(&mut self.models, &b, rng)?;
