@@ -13,6 +13,8 @@
 #     (runs/recipe/{scene}_{pred}_recipe_{arch}_s{seed}); missing files give "—".
 #   SCENES, BIN (the neurosym-train binary), PROTOCOL (scene or agent), JSONL.
 #   TABLE_ONLY=1: no evaluation, only the Markdown of an existing JSONL.
+#   APPEND=1: keep the JSONL and evaluate only the rows and scenes it does not hold yet (new
+#     seeds or architectures beside an earlier run of the same table).
 set -euo pipefail
 split="$1"
 pred="$2"
@@ -40,13 +42,22 @@ for arch in "${archs[@]}"; do
 done
 
 # One JSON line per row and scene whose model exists.
-[[ "${TABLE_ONLY:-0}" == 1 ]] && rows=() || : > "$jsonl"
+if [[ "${TABLE_ONLY:-0}" == 1 ]]; then
+  rows=()
+elif [[ "${APPEND:-0}" != 1 ]]; then
+  : > "$jsonl"
+fi
+touch "$jsonl"
 for r in "${rows[@]}"; do
   IFS='|' read -r name pattern samples <<< "$r"
   for scene in "${scenes[@]}"; do
     model="${pattern//\{scene\}/$scene}"
     model="${model//\{pred\}/$pred}"
     [[ "$model" == cv || -f "$model" ]] || continue
+    if [[ "${APPEND:-0}" == 1 ]] && [[ $(jq -s --arg row "$name" --arg scene "$scene" \
+      'any(.[]; .row == $row and .scene == $scene)' "$jsonl") == true ]]; then
+      continue
+    fi
     "$bin" eval --dataset "$scene" --split "$split" --pred-len "$pred" --protocol "$protocol" \
       --samples "$samples" --model "$model" --format json 2>/dev/null |
       jq -c --arg row "$name" --arg model "$model" --arg scene "$scene" --arg split "$split" \
