@@ -4,7 +4,8 @@
 Rows named "<variant> recipe, seed <n>" are paired by scene and training seed (the same data, the
 same seed, only the architecture differs): each variant against SGAN, NeuroSyM-SGAN against
 constant alpha (the QTC weighting alone), and the speed-gated NeuroSyM-SGAN (G = 0.2) against the
-ungated one. Negative = the first model better. Prints Markdown;
+ungated one. Negative = the first model better; the last column splits the mean by training
+seed. Prints Markdown;
 prints nothing when no pair exists.
 Usage: python3 scripts/paired-recipe.py runs/recipe/table-test-12-scene.jsonl
 """
@@ -38,10 +39,16 @@ for first, second in PAIRS:
     df = [runs[first][k]["fde"] - runs[second][k]["fde"] for k in keys]
     sd = lambda v: f"{st.stdev(v):.3f}" if len(v) > 1 else "—"
     lower = sum(1 for d in da if d < 0)
+    # The mean ΔADE of each training seed over its scenes: how much the verdict moves with the seed.
+    by_seed = collections.defaultdict(list)
+    for k, d in zip(keys, da):
+        by_seed[k[1]].append(d)
+    seeds = ", ".join(f"s{seed} {st.mean(v):+.3f} ({len(v)})" for seed, v in sorted(by_seed.items()))
     lines.append(f"| {NAMES[first]} − {NAMES[second]} | {len(keys)} | {st.mean(da):+.3f} | {sd(da)} "
-                 f"| {st.mean(df):+.3f} | {sd(df)} | {lower} of {len(keys)} |")
+                 f"| {st.mean(df):+.3f} | {sd(df)} | {lower} of {len(keys)} | {seeds} |")
 if lines:
     print("Paired differences (same scene and training seed; negative = the first model better)\n")
-    print("| pair | pairs | mean ΔADE | std ΔADE | mean ΔFDE | std ΔFDE | first lower (ADE) |")
-    print("|---|---|---|---|---|---|---|")
+    print("| pair | pairs | mean ΔADE | std ΔADE | mean ΔFDE | std ΔFDE | first lower (ADE) "
+          "| mean ΔADE per training seed (scenes) |")
+    print("|---|---|---|---|---|---|---|---|")
     print("\n".join(lines))
