@@ -11,7 +11,8 @@
 #   degraded  a corrupt file in the volume: both replicas' probes fail (`probe --live`, the
 #             liveness probe, still passes), docker says `unhealthy`; removed: `healthy` again
 #   drain     `docker stop` of a replica with a full queue: its probe answers `draining` (exit 1)
-#             while it drains, it exits within the grace period, none lost
+#             while it drains (unless the drain is over within a second), it exits within the
+#             grace period, none lost
 #   tls       the stack again with deploy/compose.tls.yaml (fresh certificates, compose secrets):
 #             planners (CLI and Python) with the password in a file get forecasts; a plain TCP
 #             one does not
@@ -235,12 +236,13 @@ fi
 wait_for "settled after degraded" 60 settled || record degraded FAIL "replicas did not settle"
 
 # ---- drain: docker stop of a replica with a full queue of heavy queries ----
-# More than the replicas can serve (the trained SGAN, 16 agents, K = 20, 400/s), so the queue is
-# full (64, deploy/compose.yaml) when the stop comes: draining it takes a second or more, during
-# which the probe must say `draining`. (32 agents, K = 40 took 11 s to drain on the 2 shared cores
-# at load average 13, past the 10 s grace: the grace must cover a full queue of the heaviest
-# queries a deployment expects.)
-client load --rate 400 --duration 8 --warmup 0 --retries 1 --timeout-ms 8000 --model trained \
+# A closed loop of 160 queries in flight (the trained SGAN, 16 agents, K = 20) keeps both
+# replicas' queues (64, deploy/compose.yaml) full on any machine (a fixed 400/s did not on an
+# AVX-512 Xeon, which served it with an empty queue), so the stop comes with a full queue, whose
+# drain the probe must see as `draining`. (32 agents, K = 40 took 11 s to drain on the 2 shared
+# cores at load average 13, past the 10 s grace: the grace must cover a full queue of the
+# heaviest queries a deployment expects.)
+client load --concurrency 160 --duration 8 --warmup 0 --retries 1 --timeout-ms 8000 --model trained \
   --agents 16 --samples 20 --format json >"$WORK/drain.json" 2>"$WORK/drain.load.log" &
 PID[load]=$!
 sleep 3
@@ -267,7 +269,13 @@ sent=$(jq .sent "$WORK/drain.json" 2>/dev/null || echo 0)
 lost=$(jq '.errors.lost // 0' "$WORK/drain.json" 2>/dev/null || echo "?")
 codes=$(jq -r '[.errors | to_entries[] | "\(.key) \(.value)"] | join(", ")' "$WORK/drain.json" 2>/dev/null || echo "?")
 detail="stopped in ${stop_ms} ms (grace 10 s), exit code $exit_code; probe said draining in $draining of $polls polls; docker health seen:$states; load sent $sent, lost $lost [${codes:-none}]"
-if [ "$exit_code" = 0 ] && [ "$stop_ms" -lt 10000 ] && [ "$draining" -ge 1 ] && [ "$lost" = 0 ]; then
+# A drain shorter than a second can finish between two probes (each opens a zenoh session):
+# then only the exit code, the grace and "none lost" are checked, and the report says so.
+seen_or_short=0
+if [ "$draining" -ge 1 ]; then seen_or_short=1
+elif [ "$stop_ms" -lt 1000 ]; then seen_or_short=1; detail="$detail; drained faster than the probe can see"
+fi
+if [ "$exit_code" = 0 ] && [ "$stop_ms" -lt 10000 ] && [ "$seen_or_short" = 1 ] && [ "$lost" = 0 ]; then
   record drain PASS "$detail"
 else
   record drain FAIL "$detail"
