@@ -17,7 +17,7 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use neurosym_core::dataset::{EthUcyScene, Split, data_root};
 use neurosym_core::rng::Rng;
 use neurosym_core::window::{SceneWindow, WindowConfig, WindowSet};
-use neurosym_nets::fast::{FastGeneratorStep, TrainBuffers, simd, train_step_flops};
+use neurosym_nets::fast::{FastGeneratorStep, LossWeights, TrainBuffers, simd, train_step_flops};
 use neurosym_nets::sgan::{Generator, Pooling, SceneIndex, SganConfig, variety_loss};
 
 const K: usize = 20;
@@ -118,12 +118,17 @@ fn bench(c: &mut Criterion) {
             .collect();
         let f = flat(&picked, &cfg, &mut rng);
         let mut step = FastGeneratorStep::new();
-        let out = step.step(&cfg, &tensors, &f.batch(K), 1.0).expect("step");
+        let out = step
+            .step(&cfg, &tensors, &f.batch(K), LossWeights::scene(1.0))
+            .expect("step");
         let work = train_step_flops(&cfg, &f.sizes, K, out.pool_pairs);
         let t = Instant::now();
         let reps = 5;
         for _ in 0..reps {
-            black_box(step.step(&cfg, &tensors, &f.batch(K), 1.0).expect("step"));
+            black_box(
+                step.step(&cfg, &tensors, &f.batch(K), LossWeights::scene(1.0))
+                    .expect("step"),
+            );
         }
         let secs = t.elapsed().as_secs_f64() / reps as f64;
         eprintln!(
@@ -139,7 +144,12 @@ fn bench(c: &mut Criterion) {
         );
         group.throughput(Throughput::Elements(work.flops));
         group.bench_function(format!("{name}/fast"), |b| {
-            b.iter(|| black_box(step.step(&cfg, &tensors, &f.batch(K), 1.0).expect("step")))
+            b.iter(|| {
+                black_box(
+                    step.step(&cfg, &tensors, &f.batch(K), LossWeights::scene(1.0))
+                        .expect("step"),
+                )
+            })
         });
         group.bench_function(format!("{name}/candle"), |b| {
             b.iter(|| black_box(candle_step(&g, &f, &cfg)))

@@ -1,7 +1,7 @@
 //! The fast training step against candle's autograd: on fixed batches of real ETH/UCY windows,
 //! for every generator of the SGAN family (with and without the CV-residual decoding), the
-//! variety loss, the winning samples and every parameter's gradient agree (gradients to 1e-4 of
-//! each tensor's largest entry).
+//! variety loss (with and without the per-agent term), the winning samples and every parameter's
+//! gradient agree (gradients to 1e-4 of each tensor's largest entry).
 
 mod common;
 
@@ -12,10 +12,10 @@ use candle_nn::{VarBuilder, VarMap};
 use common::{Rng, TestResult, neurosym_weights, reseed};
 use neurosym_core::dataset::{EthUcyScene, Split, data_root};
 use neurosym_core::window::{SceneWindow, WindowConfig, WindowSet};
-use neurosym_nets::fast::{FastGeneratorStep, TrainBuffers};
+use neurosym_nets::fast::{FastGeneratorStep, LossWeights, TrainBuffers};
 use neurosym_nets::sgan::config::Decoding;
 use neurosym_nets::sgan::{
-    Generator, Pooling, SceneIndex, SganConfig, l2_loss_samples, variety_loss,
+    Generator, Pooling, SceneIndex, SganConfig, agent_variety_loss, l2_loss_samples, variety_loss,
 };
 
 const K: usize = 20;
@@ -39,12 +39,14 @@ fn flatten(w: &[SceneWindow], cfg: &SganConfig, rng: &mut Rng) -> TestResult<Tra
     Ok(f)
 }
 
-/// Candle's loss, winners and gradients, back-propagating through all K samples.
+/// Candle's loss (scene variety + `agent` × per-agent variety), winners and gradients,
+/// back-propagating through all K samples.
 fn candle_reference(
     g: &Generator,
     vars: &VarMap,
     f: &TrainBuffers,
     cfg: &SganConfig,
+    agent: f64,
 ) -> TestResult<(f64, Vec<usize>, HashMap<String, Tensor>)> {
     let dev = Device::Cpu;
     let n: usize = f.sizes.iter().sum();
@@ -67,7 +69,8 @@ fn candle_reference(
         .transpose(0, 1)?
         .contiguous()?;
     let fake = g.forward(&obs_abs, &obs_rel, &scenes, weights.as_ref(), &z)?;
-    let loss = variety_loss(&fake, &pred_rel, None, &scenes)?;
+    let loss = (variety_loss(&fake, &pred_rel, None, &scenes)?
+        + (agent_variety_loss(&fake, &pred_rel, &scenes)? * agent)?)?;
     let per_scene = scenes
         .scene_sums(&l2_loss_samples(&fake, &pred_rel, None)?)?
         .to_vec2::<f32>()?;
@@ -94,7 +97,7 @@ fn candle_reference(
     Ok((loss.to_scalar::<f32>()? as f64, winners, out))
 }
 
-fn check(cfg: SganConfig, scene: EthUcyScene, seed: u64) -> TestResult {
+fn check(cfg: SganConfig, scene: EthUcyScene, seed: u64, agent: f64) -> TestResult {
     let vars = VarMap::new();
     let g = Generator::new(
         &cfg,
@@ -103,12 +106,15 @@ fn check(cfg: SganConfig, scene: EthUcyScene, seed: u64) -> TestResult {
     reseed(&vars, seed)?;
     let mut rng = Rng::new(seed + 100);
     let f = flatten(&windows(scene, 12)?, &cfg, &mut rng)?;
-    let (loss, winners, want) = candle_reference(&g, &vars, &f, &cfg)?;
+    let (loss, winners, want) = candle_reference(&g, &vars, &f, &cfg, agent)?;
     let tensors = common::varmap_tensors(&vars)?;
     let batch = f.batch(K);
     let mut step = FastGeneratorStep::new();
-    let out = step.step(&cfg, &tensors, &batch, 1.0)?;
-    let what = format!("{:?}/{:?} on {scene}", cfg.pooling, cfg.decoding);
+    let out = step.step(&cfg, &tensors, &batch, LossWeights { l2: 1.0, agent })?;
+    let what = format!(
+        "{:?}/{:?} on {scene}, agent weight {agent}",
+        cfg.pooling, cfg.decoding
+    );
     assert_eq!(out.winners, winners, "{what}: winners");
     assert!(
         (out.l2 - loss).abs() <= 1e-5 * loss.abs(),
@@ -158,7 +164,7 @@ fn configs() -> Vec<SganConfig> {
 #[test]
 fn fast_gradients_equal_candle_autograd_on_hotel() -> TestResult {
     for (i, cfg) in configs().into_iter().enumerate() {
-        check(cfg, EthUcyScene::Hotel, 7 + i as u64)?;
+        check(cfg, EthUcyScene::Hotel, 7 + i as u64, 0.0)?;
     }
     Ok(())
 }
@@ -166,7 +172,18 @@ fn fast_gradients_equal_candle_autograd_on_hotel() -> TestResult {
 #[test]
 fn fast_gradients_equal_candle_autograd_on_zara1() -> TestResult {
     for (i, cfg) in configs().into_iter().enumerate() {
-        check(cfg, EthUcyScene::Zara1, 31 + i as u64)?;
+        check(cfg, EthUcyScene::Zara1, 31 + i as u64, 0.0)?;
+    }
+    Ok(())
+}
+
+/// The per-agent term: each agent decoded again with its own best sample's noise.
+#[test]
+fn fast_gradients_with_the_agent_term_equal_candle_autograd() -> TestResult {
+    let gated = configs().pop().ok_or("no configs")?;
+    for (i, cfg) in [SganConfig::sgan_20vp_20(), gated].into_iter().enumerate() {
+        check(cfg.clone(), EthUcyScene::Hotel, 61 + i as u64, 0.5)?;
+        check(cfg, EthUcyScene::Zara1, 71 + i as u64, 2.0)?;
     }
     Ok(())
 }

@@ -9,8 +9,8 @@ use common::{Rng, TestResult, max_abs_diff, neurosym_weights, random_walk};
 use neurosym_nets::sgan::lstm::Lstm;
 use neurosym_nets::sgan::neurosym_pool::NeuroSymPool;
 use neurosym_nets::sgan::{
-    Discriminator, DiscriminatorType, Generator, SceneIndex, SganConfig, bce_loss,
-    discriminator_loss, generator_adversarial_loss, l2_loss_raw, variety_loss,
+    Discriminator, DiscriminatorType, Generator, SceneIndex, SganConfig, agent_variety_loss,
+    bce_loss, discriminator_loss, generator_adversarial_loss, l2_loss_raw, variety_loss,
 };
 
 fn var(varmap: &VarMap, name: &str) -> TestResult<Tensor> {
@@ -307,6 +307,32 @@ fn variety_loss_picks_min_sample_per_scene() -> TestResult {
     let ones = Tensor::ones((3, t_len), DType::F32, &dev)?;
     let masked = variety_loss(&fake, &gt, Some(&ones), &scenes)?.to_scalar::<f32>()?;
     assert!((masked - 2.25).abs() < 1e-6, "{masked}");
+    Ok(())
+}
+
+#[test]
+fn agent_variety_loss_picks_min_sample_per_agent() -> TestResult {
+    let dev = Device::Cpu;
+    let scenes = SceneIndex::from_sizes(&[1, 2], &dev)?;
+    let (t_len, k) = (2, 3);
+    // value of sample s, agent a (constant over t and xy): per-agent L = 2·2·v²
+    let v = [[3f32, 1., 2.], [1., 2., 0.5], [2., 0.5, 1.]];
+    let mut data = Vec::new();
+    for _ in 0..t_len {
+        for vs in &v {
+            for &va in vs {
+                data.extend([va, va]);
+            }
+        }
+    }
+    let fake = Tensor::from_vec(data, (t_len, k * 3, 2), &dev)?;
+    let gt = Tensor::zeros((t_len, 3, 2), DType::F32, &dev)?;
+    // scene 0: agent 0 best 4 -> 4 / (1·2); scene 1: agents 1 and 2 best 1 each (samples 2 and 1)
+    // -> 2 / (2·2); the scene loss takes scene 1's best sample (2: 1 + 4) instead
+    let agent = agent_variety_loss(&fake, &gt, &scenes)?.to_scalar::<f32>()?;
+    assert!((agent - 2.5).abs() < 1e-6, "{agent}");
+    let scene = variety_loss(&fake, &gt, None, &scenes)?.to_scalar::<f32>()?;
+    assert!((scene - 3.25).abs() < 1e-6, "{scene}");
     Ok(())
 }
 

@@ -35,7 +35,7 @@ use candle_core::Tensor;
 
 pub use flops::{FlopCount, flops_per_scene, train_step_flops};
 pub use forward::{BatchInput, FastScratch, FastSgan};
-pub use train::{FastGeneratorStep, StepOutput, TrainBatch, TrainBuffers};
+pub use train::{FastGeneratorStep, LossWeights, StepOutput, TrainBatch, TrainBuffers};
 
 use crate::model_file::{Manifest, ModelFileError};
 use crate::predictor::{ModelSpec, PredictJob, Prediction, Predictor, check_job};

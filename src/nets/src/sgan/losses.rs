@@ -83,6 +83,33 @@ pub fn l2_loss_raw(pred_rel: &Tensor, gt_rel: &Tensor, mask: Option<&Tensor>) ->
     Ok(l2_loss_samples(pred_rel, gt_rel, mask)?.squeeze(0)?)
 }
 
+/// The per-agent variety loss: each agent's own best of the k samples, `min_k L`, summed per scene
+/// and divided by the scene's P·pred_len, summed over scenes (the scene variety loss with the min
+/// taken per agent instead of per scene, so never larger). A scalar tensor; shapes as
+/// [`variety_loss`] (no mask).
+pub fn agent_variety_loss(
+    fake_rel: &Tensor,
+    gt_rel: &Tensor,
+    scenes: &SceneIndex,
+) -> Result<Tensor> {
+    let (t_len, n, _) = gt_rel.dims3()?;
+    if n != scenes.num_agents() {
+        return Err(Error::Input(format!(
+            "gt_rel has {n} agents, the scene index {}",
+            scenes.num_agents()
+        )));
+    }
+    // (k, n) -> (n,) -> (S,)
+    let per_scene = scenes.scene_sums(&first_min(&l2_loss_samples(fake_rel, gt_rel, None)?)?)?;
+    let sizes: Vec<f32> = scenes
+        .ranges()
+        .iter()
+        .map(|(a, b)| ((b - a) * t_len) as f32)
+        .collect();
+    let denom = Tensor::from_vec(sizes, scenes.num_scenes(), gt_rel.device())?;
+    Ok((per_scene / denom)?.sum_all()?)
+}
+
 /// The variety (best-of-k) loss: per sample per scene `Σ_agents L`, min over the k samples, divided by
 /// the scene's `Σ mask` (P·pred_len), summed over scenes. A scalar tensor.
 ///
@@ -104,7 +131,7 @@ pub fn variety_loss(
     // (k, n)
     let per_agent = l2_loss_samples(fake_rel, gt_rel, mask)?;
     // (k, n) -> (k, S) -> (S,)
-    let best = scenes.scene_sums(&per_agent)?.min(0)?;
+    let best = first_min(&scenes.scene_sums(&per_agent)?)?;
     // (S,)
     let denom = match mask {
         None => {
@@ -119,4 +146,12 @@ pub fn variety_loss(
         Some(mask) => scenes.scene_sums(&mask.sum(1)?)?,
     };
     Ok((best / denom)?.sum_all()?)
+}
+
+/// The minimum over dim 0 of `t` `(k, m)`, `(m,)`, with its gradient going to the first minimum
+/// only, as torch.min's (candle's `min` passes it to every tied entry, e.g. to all k identical
+/// samples of a standing agent under speed-gated noise).
+fn first_min(t: &Tensor) -> Result<Tensor> {
+    let first = t.argmin_keepdim(0)?;
+    Ok(t.contiguous()?.gather(&first, 0)?.squeeze(0)?)
 }

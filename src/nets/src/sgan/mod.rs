@@ -33,8 +33,8 @@ pub use config::{DiscriminatorType, NoiseMixType, NoiseType, Pooling, SganConfig
 pub use discriminator::Discriminator;
 pub use generator::{Generator, relative_to_abs};
 pub use losses::{
-    bce_loss, discriminator_loss, generator_adversarial_loss, l2_loss_raw, l2_loss_samples,
-    variety_loss,
+    agent_variety_loss, bce_loss, discriminator_loss, generator_adversarial_loss, l2_loss_raw,
+    l2_loss_samples, variety_loss,
 };
 pub use neurosym_pool::PairWeighting;
 pub use scene::SceneIndex;

@@ -141,6 +141,11 @@ pub struct SganArgs {
     /// Weight of the variety (L2) loss.
     #[arg(long, default_value_t = 1.0)]
     pub l2_weight: f64,
+    /// Weight of the per-agent variety term (each agent's own best of the `--best-k` samples),
+    /// relative to the scene variety loss; 0 = off, as SGAN (docs/training.md).
+    #[arg(long, default_value_t = 0.0)]
+    #[serde(skip_serializing_if = "is_zero")]
+    pub agent_variety_weight: f64,
     /// Samples of the final evaluation (best of N, scene protocol).
     #[arg(long, default_value_t = 20)]
     pub eval_samples: usize,
@@ -175,13 +180,21 @@ pub struct SganArgs {
 }
 
 impl SganArgs {
-    /// The generator step's constants (`--best-k`, `--l2-weight`, `--clip-g`).
+    /// The generator step's constants (`--best-k`, `--l2-weight`, `--agent-variety-weight`,
+    /// `--clip-g`).
     pub fn generator_recipe(&self) -> GeneratorRecipe {
         GeneratorRecipe {
             best_k: self.best_k,
             l2_weight: self.l2_weight,
+            agent_weight: self.agent_variety_weight,
             clip_g: self.clip_g,
             adversarial: self.discriminator.scores(),
         }
     }
+}
+
+/// Whether an optional weight is off; such a weight is left out of the recorded arguments, so
+/// checkpoints of runs from before it existed still resume.
+fn is_zero(w: &f64) -> bool {
+    *w == 0.0
 }

@@ -10,7 +10,7 @@ use anyhow::{Result, ensure};
 use candle_core::Tensor;
 use candle_core::backprop::GradStore;
 use neurosym_core::rng::Rng;
-use neurosym_nets::fast::{FastGeneratorStep, TrainBuffers};
+use neurosym_nets::fast::{FastGeneratorStep, LossWeights, TrainBuffers};
 use neurosym_nets::sgan::SganConfig;
 
 use super::models::Models;
@@ -81,9 +81,11 @@ impl GeneratorStep for FastStep {
         }
         let batch = self.flat.batch(k);
         let tensors = m.generator_tensors()?;
-        let out = self
-            .step
-            .step(&self.cfg, &tensors, &batch, self.recipe.l2_weight)?;
+        let weights = LossWeights {
+            l2: self.recipe.l2_weight,
+            agent: self.recipe.agent_weight,
+        };
+        let out = self.step.step(&self.cfg, &tensors, &batch, weights)?;
         ensure!(out.l2.is_finite(), "fast step: non-finite loss");
         let grads = self.step.gradients()?;
         let mut store = GradStore::default();

@@ -13,6 +13,7 @@
 use anyhow::Result;
 use candle_core::{Device, Tensor};
 use neurosym_core::rng::Rng;
+use neurosym_nets::fast::LossWeights;
 use neurosym_nets::sgan::{
     SganConfig, discriminator_loss, generator_adversarial_loss, l2_loss_samples, relative_to_abs,
     variety_loss,
@@ -30,13 +31,16 @@ pub struct GeneratorLosses {
     pub adv: f64,
 }
 
-/// The recipe constants of the generator step (`--best-k`, `--l2-weight`, `--clip-g`).
+/// The recipe constants of the generator step (`--best-k`, `--l2-weight`,
+/// `--agent-variety-weight`, `--clip-g`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GeneratorRecipe {
     /// Samples of the variety loss.
     pub best_k: usize,
     /// Weight of the variety loss.
     pub l2_weight: f64,
+    /// Weight of the per-agent variety term relative to the scene one; 0 = off.
+    pub agent_weight: f64,
     /// Gradient 2-norm clip; 0 = off.
     pub clip_g: f64,
     /// The adversarial term of the G loss and how D's scores are read (`--discriminator relu`
@@ -100,7 +104,11 @@ impl GeneratorStep for CandleGeneratorStep {
         let y_fake = rng.uniform(0.7, 1.2) as f32;
         // Without the term the loss is still reported, read as the original reads it.
         let scores = recipe.adversarial.unwrap_or(Scores::Relu);
-        let (l2, adv, adv_inert) = g_losses(m, b, cfg, recipe.l2_weight, scores, &z, y_fake)?;
+        let weights = LossWeights {
+            l2: recipe.l2_weight,
+            agent: recipe.agent_weight,
+        };
+        let (l2, adv, adv_inert) = g_losses(m, b, cfg, weights, scores, &z, y_fake)?;
         // Where D is inert on the fake batch the adversarial gradient is exactly zero; adding it
         // changes no bit of the sum, so only the variety loss is back-propagated.
         let loss = if adv_inert || recipe.adversarial.is_none() {
@@ -158,20 +166,20 @@ fn all_negative(t: &Tensor) -> Result<bool> {
     Ok(t.flatten_all()?.max(0)?.to_scalar::<f32>()? < 0.0)
 }
 
-/// The G losses (variety × `l2_weight`, adversarial with D's `scores`) for noise `z`
+/// The G losses (variety terms weighted by `w`, adversarial with D's `scores`) for noise `z`
 /// `(k, S, noise_dim)`, and whether D is inert on the adversarial sample.
 ///
 /// The variety loss is a min over the k samples per scene, so its gradient is the gradient of the
 /// winning sample alone. All k are decoded without a graph (detached context) to find the winners;
 /// then only the winner of each scene and the last sample (the adversarial term uses the last of
-/// the k samples, as Social GAN) are decoded with gradients. Same loss and gradient as
-/// back-propagating through all k samples, up to f32 summation order (tested against
-/// `g_losses_all_k`); docs/training.md.
+/// the k samples, as Social GAN) are decoded with gradients, and with the per-agent term each
+/// agent's own winner. Same loss and gradient as back-propagating through all k samples, up to
+/// f32 summation order (tested against `g_losses_all_k`); docs/training.md.
 fn g_losses(
     m: &Models,
     b: &Batch,
     cfg: &SganConfig,
-    l2_weight: f64,
+    w: LossWeights,
     scores: Scores,
     z: &Tensor,
     y_fake: f32,
@@ -185,15 +193,24 @@ fn g_losses(
         m.g.decode(&ctx.detach(), z, &b.scenes, &last_obs_rel)?
             .detach();
     // (k, n) -> (k, S)
-    let per_scene = b
-        .scenes
-        .scene_sums(&l2_loss_samples(&all_rel, &b.pred_gt_rel, None)?)?
-        .to_vec2::<f32>()?;
+    let per_agent = l2_loss_samples(&all_rel, &b.pred_gt_rel, None)?;
+    let per_scene = b.scenes.scene_sums(&per_agent)?.to_vec2::<f32>()?;
     let z_pick = winners_then_last(&per_scene, z)?;
     // (pred_len, 2·n, 2): the winners, then the last sample
     let picked_rel = m.g.decode(&ctx, &z_pick, &b.scenes, &last_obs_rel)?;
     let best_rel = picked_rel.narrow(1, 0, n)?;
-    let l2 = (variety_loss(&best_rel, &b.pred_gt_rel, None, &b.scenes)? * l2_weight)?;
+    let mut l2 = variety_loss(&best_rel, &b.pred_gt_rel, None, &b.scenes)?;
+    if w.agent > 0.0 {
+        // decoder_h0's (k·n) rows are sample-major: agent a's own winner is row best_a · n + a
+        let rows = own_winner_rows(&per_agent.to_vec2::<f32>()?)?;
+        let h0 = m.g.decoder_h0(&ctx, z, &b.scenes, &last_obs_rel)?;
+        let own_rel =
+            m.g.decode_rows(&h0.index_select(&rows, 0)?, &last_obs_rel)?;
+        // one sample per agent: the scene loss of it is the per-agent loss
+        let own = variety_loss(&own_rel, &b.pred_gt_rel, None, &b.scenes)?;
+        l2 = (l2 + (own * w.agent)?)?;
+    }
+    let l2 = (l2 * w.l2)?;
     let last_rel = picked_rel.narrow(1, n, n)?;
     let (adv, inert) = adversarial(m, b, cfg, scores, &last_rel, y_fake)?;
     Ok((l2, adv, inert))
@@ -221,6 +238,25 @@ fn winners_then_last(per_scene: &[Vec<f32>], z: &Tensor) -> Result<Tensor> {
     Ok(Tensor::from_vec(z_pick, (2, s, d), &Device::Cpu)?)
 }
 
+/// The decoder rows `(n,)` of each agent's own winner: `best_a · n + a`, best_a the first minimum
+/// of `per_agent[k][a]` over k (as torch.min).
+fn own_winner_rows(per_agent: &[Vec<f32>]) -> Result<Tensor> {
+    let n = per_agent.first().map_or(0, Vec::len);
+    let rows: Vec<u32> = (0..n)
+        .map(|a| {
+            let best = (0..per_agent.len()).fold(0, |best, j| {
+                if per_agent[j][a] < per_agent[best][a] {
+                    j
+                } else {
+                    best
+                }
+            });
+            (best * n + a) as u32
+        })
+        .collect();
+    Ok(Tensor::from_vec(rows, n, &Device::Cpu)?)
+}
+
 /// The adversarial G loss of one sample `fake_rel` `(pred_len, n, 2)` with D's `scores`, and
 /// whether D is inert on it (so its gradient is exactly zero).
 fn adversarial(
@@ -246,7 +282,7 @@ fn g_losses_all_k(
     m: &Models,
     b: &Batch,
     cfg: &SganConfig,
-    l2_weight: f64,
+    w: LossWeights,
     z: &Tensor,
     y_fake: f32,
 ) -> Result<(Tensor, Tensor)> {
@@ -258,7 +294,10 @@ fn g_losses_all_k(
     // (pred_len, k·n, 2), sample-major
     let fake_rel =
         m.g.decode(&ctx, z, &b.scenes, &b.obs_rel.get(cfg.obs_len - 1)?)?;
-    let l2 = (variety_loss(&fake_rel, &b.pred_gt_rel, None, &b.scenes)? * l2_weight)?;
+    use neurosym_nets::sgan::agent_variety_loss;
+    let scene = variety_loss(&fake_rel, &b.pred_gt_rel, None, &b.scenes)?;
+    let agent = agent_variety_loss(&fake_rel, &b.pred_gt_rel, &b.scenes)?;
+    let l2 = ((scene + (agent * w.agent)?)? * w.l2)?;
     let last_rel = fake_rel.narrow(1, (k - 1) * n, n)?;
     let (adv, _) = adversarial(m, b, cfg, Scores::Relu, &last_rel, y_fake)?;
     Ok((l2, adv))
@@ -356,7 +395,8 @@ mod tests {
             let after = bias.as_tensor().to_vec1::<f32>().expect("bias")[0];
             assert_eq!(after != -100.0, learns, "{scores:?}: bias {after}");
             let z = noise(&mut rng, 4, b.scenes.num_scenes(), cfg.noise_dim).expect("noise");
-            let (_, adv, inert) = g_losses(&m, &b, &cfg, 1.0, scores, &z, 0.9).expect("losses");
+            let (_, adv, inert) =
+                g_losses(&m, &b, &cfg, LossWeights::scene(1.0), scores, &z, 0.9).expect("losses");
             assert_eq!(inert, !learns, "{scores:?}");
             let grads = adv.backward().expect("backward");
             let encoder = named_vars(&m.g_vars)
@@ -401,16 +441,22 @@ mod tests {
     }
 
     /// Decoding only the winners with gradients gives the loss and gradient of back-propagating
-    /// through all k samples.
+    /// through all k samples, with and without the per-agent term.
     #[test]
     fn winner_only_variety_gradient_equals_all_k() {
+        for agent in [0.0, 0.5] {
+            winner_only_equals_all_k(LossWeights { l2: 1.0, agent });
+        }
+    }
+
+    fn winner_only_equals_all_k(w: LossWeights) {
         let (b, cfg) = hotel_batch();
         let mut rng = Rng::new(3);
         let m = Models::new(&cfg, 1e-3, 1e-3, &mut rng).expect("models");
         let z = noise(&mut rng, 20, b.scenes.num_scenes(), cfg.noise_dim).expect("noise");
         let (l2_a, adv_a, _) =
-            g_losses(&m, &b, &cfg, 1.0, Scores::Relu, &z, 0.9).expect("winner losses");
-        let (l2_b, adv_b) = g_losses_all_k(&m, &b, &cfg, 1.0, &z, 0.9).expect("all-k losses");
+            g_losses(&m, &b, &cfg, w, Scores::Relu, &z, 0.9).expect("winner losses");
+        let (l2_b, adv_b) = g_losses_all_k(&m, &b, &cfg, w, &z, 0.9).expect("all-k losses");
         let (la, lb) = (
             l2_a.to_scalar::<f32>().expect("l2"),
             l2_b.to_scalar::<f32>().expect("l2"),
@@ -433,7 +479,7 @@ mod tests {
                     let diff = max_abs_diff(a, b);
                     assert!(
                         diff <= 1e-4 * scale.max(1e-3),
-                        "{name}: {diff} (scale {scale})"
+                        "{w:?}: {name}: {diff} (scale {scale})"
                     );
                     compared += 1;
                 }

@@ -83,6 +83,11 @@ impl SganTrainer {
             args.batch_size > 0 && args.best_k > 0,
             "--batch-size and --best-k must be positive"
         );
+        ensure!(
+            args.agent_variety_weight >= 0.0 && args.agent_variety_weight.is_finite(),
+            "--agent-variety-weight must be finite and ≥ 0, got {}",
+            args.agent_variety_weight
+        );
         let qtc = args.qtc.config()?;
         let mut cfg = match arch {
             Architecture::Sgan => SganConfig::sgan_20vp_20(),
@@ -200,6 +205,12 @@ impl SganTrainer {
             recipe.insert(
                 "noise_gate_speed".into(),
                 serde_json::json!(a.noise_gate_speed),
+            );
+        }
+        if a.agent_variety_weight > 0.0 {
+            recipe.insert(
+                "agent_variety_weight".into(),
+                serde_json::json!(a.agent_variety_weight),
             );
         }
         Ok(recipe)

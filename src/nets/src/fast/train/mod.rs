@@ -5,9 +5,14 @@
 //! 1. the encoder over all agents, keeping its states ([`tape::LstmTape`]);
 //! 2. pooling, context and the decoder for all K samples without a graph (the serving forward,
 //!    `FastSgan::forward_encoded`, recording the pooling's maximal pairs);
-//! 3. per scene the first sample with the least summed squared displacement error (the winner);
-//! 4. the winners' decoder again with its states kept, then the backward: decoder, context MLP,
-//!    pooling (only through the maximal pairs), encoder.
+//! 3. per scene the first sample with the least summed squared displacement error (the winner),
+//!    and with a per-agent term ([`LossWeights::agent`]) each agent's own winner too;
+//! 4. the winners' decoder again with its states kept (one row per agent and winner), then the
+//!    backward: decoder, context MLP, pooling (only through the maximal pairs), encoder.
+//!
+//! The decoder has no pooling (SGAN's `pool_every_timestep` is off), so an agent's future under
+//! one noise depends on the other agents only through its context: decoding an agent alone with
+//! its own winner's noise is exact.
 //!
 //! The gradient is the variety loss's only (no adversarial term): the discriminator is left to
 //! the caller. Parameters and gradients use the generator's PyTorch names, so the caller's
@@ -17,6 +22,7 @@
 mod params;
 mod pool;
 mod tape;
+mod winners;
 
 use std::collections::HashMap;
 
@@ -26,6 +32,8 @@ use neurosym_core::window::SceneWindow;
 use self::params::Params;
 use self::pool::{PoolInput, PoolScratch};
 use self::tape::{LstmTape, buf, linear, linear_backward, relu_backward};
+pub use self::winners::LossWeights;
+use self::winners::{Row, pick_winners};
 use super::forward::{BatchInput, FastScratch, FastSgan, PoolRecord};
 use super::weights::FastWeights;
 use crate::sgan::SganConfig;
@@ -119,7 +127,8 @@ impl TrainBuffers {
 /// What one step measured.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StepOutput {
-    /// The variety loss × `l2_weight` (the value candle's `variety_loss` gives).
+    /// `l2_weight` × (variety loss + agent weight × per-agent variety loss), the value of
+    /// candle's `variety_loss` and `agent_variety_loss`.
     pub l2: f64,
     /// The winning sample of each scene.
     pub winners: Vec<usize>,
@@ -144,6 +153,10 @@ pub struct FastGeneratorStep {
 #[derive(Debug, Default)]
 struct Buffers {
     samples: Vec<usize>,
+    /// The decoder rows of the winners' decode.
+    rows: Vec<Row>,
+    /// Each row's last observed displacement `(rows, 2)`.
+    last: Vec<f32>,
     h0: Vec<f32>,
     out: Vec<f32>,
     dout: Vec<f32>,
@@ -166,14 +179,14 @@ impl FastGeneratorStep {
     }
 
     /// Runs one step of the generator `cfg` with parameters `tensors` (PyTorch names) on
-    /// `batch`; the gradients of `l2_weight` × variety loss are then in
+    /// `batch`; the gradients of the loss `weights` define are then in
     /// [`FastGeneratorStep::gradients`].
     pub fn step(
         &mut self,
         cfg: &SganConfig,
         tensors: &HashMap<String, Tensor>,
         batch: &TrainBatch<'_>,
-        l2_weight: f64,
+        weights: LossWeights,
     ) -> Result<StepOutput> {
         let p = Params::load(cfg, tensors)?;
         let model = FastSgan {
@@ -205,7 +218,14 @@ impl FastGeneratorStep {
         buf(&mut self.fwd.enc_h, n * p.enc.h)
             .copy_from_slice(self.enc.h(&p.enc, Some(cfg.obs_len - 1)));
         let all = model.forward_encoded(&input, dims, &mut self.fwd, &mut self.record);
-        let (winners, l2) = pick_winners(all, batch, cfg.pred_len, l2_weight, &mut self.b.loss_sk);
+        let (winners, l2) = pick_winners(
+            all,
+            batch,
+            cfg.pred_len,
+            weights,
+            &mut self.b.loss_sk,
+            &mut self.b.rows,
+        );
         self.b.samples = samples;
         // The last step's gradient buffers, zeroed, when they fit this configuration.
         let mut g = match self.grads.take() {
@@ -215,8 +235,8 @@ impl FastGeneratorStep {
             }
             _ => p.zeros(),
         };
-        self.decode_winners(&p, cfg, batch, &winners, n);
-        self.backward(&p, cfg, batch, n, l2_weight, &mut g);
+        self.decode_winners(&p, cfg, batch, n);
+        self.backward(&p, cfg, batch, n, &mut g);
         let mut pairs: Vec<(u32, u32)> = self.record.active.iter().map(|a| (a.0, a.1)).collect();
         pairs.dedup();
         self.grads = Some((g, cfg.clone()));
@@ -259,86 +279,73 @@ impl FastGeneratorStep {
         }
     }
 
-    /// The decoder for each agent with its scene's winning noise, states and outputs kept.
-    fn decode_winners(
-        &mut self,
-        p: &Params,
-        cfg: &SganConfig,
-        batch: &TrainBatch<'_>,
-        winners: &[usize],
-        n: usize,
-    ) {
+    /// The decoder for each row of `b.rows` (an agent with a winner's noise), states and outputs
+    /// kept.
+    fn decode_winners(&mut self, p: &Params, cfg: &SganConfig, batch: &TrainBatch<'_>, n: usize) {
         let (hd, nd, steps) = (p.dec.h, cfg.noise_dim, cfg.pred_len);
         let cd = hd - nd;
-        let h0 = buf(&mut self.b.h0, n * hd);
-        let last = &batch.obs_rel[(cfg.obs_len - 1) * n * 2..][..n * 2];
-        let mut a = 0;
-        for (sc, &sz) in batch.sizes.iter().enumerate() {
-            let z = &batch.noise[(sc * batch.samples + winners[sc]) * nd..][..nd];
-            for _ in 0..sz {
-                h0[a * hd..][..cd].copy_from_slice(&self.fwd.ctx[a * cd..][..cd]);
-                let gate = cfg.noise_gate([last[2 * a], last[2 * a + 1]]);
-                for (o, &x) in h0[a * hd + cd..][..nd].iter_mut().zip(z) {
-                    *o = gate * x;
-                }
-                a += 1;
+        let b = &mut self.b;
+        let m = b.rows.len();
+        let h0 = buf(&mut b.h0, m * hd);
+        let last = buf(&mut b.last, m * 2);
+        let last_obs = &batch.obs_rel[(cfg.obs_len - 1) * n * 2..][..n * 2];
+        for (r, row) in b.rows.iter().enumerate() {
+            let a = row.agent;
+            let v = [last_obs[2 * a], last_obs[2 * a + 1]];
+            last[2 * r..][..2].copy_from_slice(&v);
+            h0[r * hd..][..cd].copy_from_slice(&self.fwd.ctx[a * cd..][..cd]);
+            let gate = cfg.noise_gate(v);
+            let z = &batch.noise[row.noise * nd..][..nd];
+            for (o, &x) in h0[r * hd + cd..][..nd].iter_mut().zip(z) {
+                *o = gate * x;
             }
         }
-        self.dec.start(&p.dec, n, steps, Some(h0));
-        let out = buf(&mut self.b.out, steps * n * 2);
+        self.dec.start(&p.dec, m, steps, Some(h0));
+        let out = buf(&mut b.out, steps * m * 2);
         for t in 0..steps {
             let x = self.dec.input_mut(&p.dec, t);
             if t == 0 {
-                linear(&p.dec_emb, last, n, x);
+                linear(&p.dec_emb, last, m, x);
             } else {
-                linear(&p.dec_emb, &out[(t - 1) * n * 2..][..n * 2], n, x);
+                linear(&p.dec_emb, &out[(t - 1) * m * 2..][..m * 2], m, x);
             }
             self.dec.step(&p.dec, t);
             linear(
                 &p.pos,
                 self.dec.h(&p.dec, Some(t)),
-                n,
-                &mut out[t * n * 2..][..n * 2],
+                m,
+                &mut out[t * m * 2..][..m * 2],
             );
         }
     }
 
-    /// dL/d(decoder output) of every step, `(pred_len, n, 2)`: the squared error of the winner
-    /// against the truth, per scene over `P·pred_len`, through the residual frame if any.
-    fn output_gradient(
-        &mut self,
-        cfg: &SganConfig,
-        batch: &TrainBatch<'_>,
-        n: usize,
-        l2_weight: f64,
-    ) {
+    /// dL/d(decoder output) of every step, `(pred_len, rows, 2)`: each row's squared error
+    /// against its agent's truth, scaled by the row's weight, through the residual frame if any.
+    fn output_gradient(&mut self, cfg: &SganConfig, batch: &TrainBatch<'_>, n: usize) {
         let steps = cfg.pred_len;
-        let last = &batch.obs_rel[(cfg.obs_len - 1) * n * 2..][..n * 2];
-        let out = &self.b.out[..steps * n * 2];
-        let dout = buf(&mut self.b.dout, steps * n * 2);
-        let mut a = 0;
-        for &sz in batch.sizes {
-            let scale = (2.0 * l2_weight / (sz * steps) as f64) as f32;
-            for _ in 0..sz {
-                let v = [last[2 * a], last[2 * a + 1]];
-                let (c, s) = match cfg.decoding {
-                    Decoding::Absolute => (1.0, 0.0),
-                    Decoding::CvResidual => heading(v),
+        let b = &mut self.b;
+        let m = b.rows.len();
+        let out = &b.out[..steps * m * 2];
+        let dout = buf(&mut b.dout, steps * m * 2);
+        for (r, row) in b.rows.iter().enumerate() {
+            let (a, scale) = (row.agent, row.scale);
+            let v = [b.last[2 * r], b.last[2 * r + 1]];
+            let (c, s) = match cfg.decoding {
+                Decoding::Absolute => (1.0, 0.0),
+                Decoding::CvResidual => heading(v),
+            };
+            for t in 0..steps {
+                let (at, truth) = ((t * m + r) * 2, (t * n + a) * 2);
+                let (rx, ry) = (out[at], out[at + 1]);
+                let (dx, dy) = match cfg.decoding {
+                    Decoding::Absolute => (rx, ry),
+                    Decoding::CvResidual => (v[0] + c * rx - s * ry, v[1] + s * rx + c * ry),
                 };
-                for t in 0..steps {
-                    let at = (t * n + a) * 2;
-                    let (rx, ry) = (out[at], out[at + 1]);
-                    let (dx, dy) = match cfg.decoding {
-                        Decoding::Absolute => (rx, ry),
-                        Decoding::CvResidual => (v[0] + c * rx - s * ry, v[1] + s * rx + c * ry),
-                    };
-                    let ex = scale * (dx - batch.pred_rel[at]);
-                    let ey = scale * (dy - batch.pred_rel[at + 1]);
-                    // Rᵀ e
-                    dout[at] = c * ex + s * ey;
-                    dout[at + 1] = -s * ex + c * ey;
-                }
-                a += 1;
+                let ex = scale * (dx - batch.pred_rel[truth]);
+                let ey = scale * (dy - batch.pred_rel[truth + 1]);
+                // Rᵀ e
+                dout[at] = c * ex + s * ey;
+                dout[at + 1] = -s * ex + c * ey;
             }
         }
     }
@@ -350,19 +357,22 @@ impl FastGeneratorStep {
         cfg: &SganConfig,
         batch: &TrainBatch<'_>,
         n: usize,
-        l2_weight: f64,
         g: &mut Params,
     ) {
-        self.output_gradient(cfg, batch, n, l2_weight);
-        self.decoder_backward(p, cfg, batch, n, g);
+        self.output_gradient(cfg, batch, n);
+        self.decoder_backward(p, cfg, g);
         let b = &mut self.b;
-        let dh0 = &b.dh[..n * p.dec.h];
+        let dh0 = &b.dh[..b.rows.len() * p.dec.h];
         // mlp_decoder_context: ctx = relu(relu(ctx_in W1ᵀ + b1) W2ᵀ + b2)
         let (hd, nd) = (p.dec.h, cfg.noise_dim);
         let cd = hd - nd;
         let dctx = buf(&mut b.dctx, n * cd);
-        for a in 0..n {
-            dctx[a * cd..][..cd].copy_from_slice(&dh0[a * hd..][..cd]);
+        dctx.fill(0.0);
+        for (r, row) in b.rows.iter().enumerate() {
+            let d = &mut dctx[row.agent * cd..][..cd];
+            for (o, &x) in d.iter_mut().zip(&dh0[r * hd..][..cd]) {
+                *o += x;
+            }
         }
         let (mid, ctx) = (&self.fwd.ctx_mid[..n * p.ctx1.out], &self.fwd.ctx[..n * cd]);
         let ctx_in = &self.fwd.ctx_in[..n * p.ctx1.inp];
@@ -403,50 +413,50 @@ impl FastGeneratorStep {
         self.encoder_backward(p, cfg, batch, n, g);
     }
 
-    /// The decoder's backward from `b.dout`; leaves dL/dh0 `(n, h_dec)` in `b.dh`.
-    fn decoder_backward(
-        &mut self,
-        p: &Params,
-        cfg: &SganConfig,
-        batch: &TrainBatch<'_>,
-        n: usize,
-        g: &mut Params,
-    ) {
+    /// The decoder's backward from `b.dout`; leaves dL/dh0 `(rows, h_dec)` in `b.dh`.
+    fn decoder_backward(&mut self, p: &Params, cfg: &SganConfig, g: &mut Params) {
         let (hd, emb, steps) = (p.dec.h, p.dec.inp, cfg.pred_len);
         let b = &mut self.b;
-        let out = &b.out[..steps * n * 2];
-        let dout = &mut b.dout[..steps * n * 2];
-        let dh = buf(&mut b.dh, n * hd);
+        let m = b.rows.len();
+        let out = &b.out[..steps * m * 2];
+        let dout = &mut b.dout[..steps * m * 2];
+        let dh = buf(&mut b.dh, m * hd);
         dh.fill(0.0);
-        let dc = buf(&mut b.dc, n * hd);
+        let dc = buf(&mut b.dc, m * hd);
         dc.fill(0.0);
-        buf(&mut b.dx, n * emb);
-        buf(&mut b.dx_next, n * emb);
+        buf(&mut b.dx, m * emb);
+        buf(&mut b.dx_next, m * emb);
         for t in (0..steps).rev() {
-            let dout_t = &mut dout[t * n * 2..][..n * 2];
+            let dout_t = &mut dout[t * m * 2..][..m * 2];
             if t + 1 < steps {
                 // x_{t+1} = out_t W_seᵀ + b_se
                 linear_backward(
                     &p.dec_emb,
-                    &out[t * n * 2..][..n * 2],
+                    &out[t * m * 2..][..m * 2],
                     &b.dx_next,
-                    n,
+                    m,
                     &mut g.dec_emb,
                     None,
                 );
-                crate::fast::simd::gemm_acc(&b.dx_next, n, emb, &p.dec_emb.w, 2, dout_t);
+                crate::fast::simd::gemm_acc(&b.dx_next, m, emb, &p.dec_emb.w, 2, dout_t);
             }
             // out_t = h_t W_posᵀ + b_pos
             let h_t = self.dec.h(&p.dec, Some(t));
-            linear_backward(&p.pos, h_t, dout_t, n, &mut g.pos, None);
-            crate::fast::simd::gemm_acc(dout_t, n, 2, &p.pos.w, hd, dh);
+            linear_backward(&p.pos, h_t, dout_t, m, &mut g.pos, None);
+            crate::fast::simd::gemm_acc(dout_t, m, 2, &p.pos.w, hd, dh);
             self.dec
                 .backward_step(&p.dec, t, dh, dc, &mut b.dx, &mut g.dec);
             std::mem::swap(&mut b.dx, &mut b.dx_next);
         }
         // x_0 = last_rel W_seᵀ + b_se
-        let last = &batch.obs_rel[(cfg.obs_len - 1) * n * 2..][..n * 2];
-        linear_backward(&p.dec_emb, last, &b.dx_next, n, &mut g.dec_emb, None);
+        linear_backward(
+            &p.dec_emb,
+            &b.last[..m * 2],
+            &b.dx_next,
+            m,
+            &mut g.dec_emb,
+            None,
+        );
     }
 
     /// The encoder's backward from `b.d_enc_h`.
@@ -477,47 +487,4 @@ impl FastGeneratorStep {
             );
         }
     }
-}
-
-/// Per scene, the first sample with the least summed squared displacement error; returns the
-/// winners and `l2_weight · Σ_s best_s / (P_s · pred_len)`. `all` is `(rows, steps, 2)`, rows
-/// ordered scene, sample, agent.
-fn pick_winners(
-    all: &[f32],
-    batch: &TrainBatch<'_>,
-    steps: usize,
-    l2_weight: f64,
-    loss: &mut Vec<f64>,
-) -> (Vec<usize>, f64) {
-    let n: usize = batch.sizes.iter().sum();
-    let k = batch.samples;
-    let mut winners = Vec::with_capacity(batch.sizes.len());
-    let (mut row, mut first, mut total) = (0, 0, 0f64);
-    for &sz in batch.sizes {
-        loss.clear();
-        for _ in 0..k {
-            // f32 per agent as candle's l2_loss_samples, summed per scene in f32 too
-            let mut scene = 0f32;
-            for a in 0..sz {
-                let r = &all[row * steps * 2..][..steps * 2];
-                let mut e = 0f32;
-                for t in 0..steps {
-                    let at = (t * n + first + a) * 2;
-                    let (dx, dy) = (
-                        r[2 * t] - batch.pred_rel[at],
-                        r[2 * t + 1] - batch.pred_rel[at + 1],
-                    );
-                    e += dx * dx + dy * dy;
-                }
-                scene += e;
-                row += 1;
-            }
-            loss.push(scene as f64);
-        }
-        let best = (0..k).fold(0, |b, j| if loss[j] < loss[b] { j } else { b });
-        total += loss[best] / (sz * steps) as f64;
-        winners.push(best);
-        first += sz;
-    }
-    (winners, total * l2_weight)
 }
