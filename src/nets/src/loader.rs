@@ -84,9 +84,9 @@ fn sgan_family(
 
 /// Reads a model file; the model is named after the file stem.
 pub fn load_predictor(path: &Path) -> Result<Arc<dyn Predictor>, ModelFileError> {
-    let bytes = std::fs::read(path).map_err(|source| ModelFileError::Io {
+    let bytes = std::fs::read(path).map_err(|reason| ModelFileError::Io {
         path: path.to_path_buf(),
-        source,
+        reason,
     })?;
     let name = path.file_stem().and_then(|s| s.to_str()).unwrap_or("model");
     predictor_from_bytes(name, &bytes)

@@ -106,12 +106,12 @@ pub struct Manifest {
 #[derive(Debug, thiserror::Error)]
 pub enum ModelFileError {
     /// The file could not be read or written.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {reason}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
         /// The reason.
-        source: std::io::Error,
+        reason: std::io::Error,
     },
     /// Not a valid safetensors file (truncated, corrupt header, bad offsets).
     #[error("not a valid safetensors file: {0}")]
@@ -171,9 +171,9 @@ pub fn serialize_sorted(
 /// Writes `bytes` to `<path>.tmp`, syncs, and renames it to `path`.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), ModelFileError> {
     use std::io::Write;
-    let io = |source| ModelFileError::Io {
+    let io = |reason| ModelFileError::Io {
         path: path.to_path_buf(),
-        source,
+        reason,
     };
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(".tmp");
@@ -234,9 +234,9 @@ pub fn parse_model_file(bytes: &[u8]) -> Result<ModelFile, ModelFileError> {
 
 /// Reads and parses a model file.
 pub fn read_model_file(path: &Path) -> Result<ModelFile, ModelFileError> {
-    let bytes = std::fs::read(path).map_err(|source| ModelFileError::Io {
+    let bytes = std::fs::read(path).map_err(|reason| ModelFileError::Io {
         path: path.to_path_buf(),
-        source,
+        reason,
     })?;
     parse_model_file(&bytes)
 }
@@ -269,6 +269,18 @@ mod tests {
             created_at: 1.0,
             source_revision: "test".into(),
         }
+    }
+
+    /// The OS reason is in the message, once: not also the error's source, which error
+    /// reporters (anyhow's `{:#}`) would print a second time.
+    #[test]
+    fn a_missing_file_names_the_path_and_the_reason_once() {
+        let path = Path::new("/nonexistent/neurosym/missing.safetensors");
+        let err = read_model_file(path).expect_err("a missing file");
+        let msg = err.to_string();
+        assert!(msg.starts_with(path.to_str().expect("utf-8")), "{msg}");
+        assert_eq!(msg.matches("os error").count(), 1, "{msg}");
+        assert!(std::error::Error::source(&err).is_none(), "{msg}");
     }
 
     #[test]

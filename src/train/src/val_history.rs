@@ -85,9 +85,9 @@ struct Deterministic {
 
 /// Reads the validation history of the model file at `path`.
 pub fn read_history(path: &Path, metric: CurveMetric) -> Result<Vec<ValPoint>, HistoryError> {
-    let bytes = std::fs::read(path).map_err(|source| ModelFileError::Io {
+    let bytes = std::fs::read(path).map_err(|reason| ModelFileError::Io {
         path: path.to_path_buf(),
-        source,
+        reason,
     })?;
     let meta = read_metadata(&bytes)?;
     let json = meta

@@ -62,15 +62,15 @@ impl EthUcyScene {
     /// The `*.txt` files of one split, sorted by file name (univ test: students001, students003).
     pub fn split_files(self, root: &Path, split: Split) -> Result<Vec<PathBuf>> {
         let dir = self.split_dir(root, split);
-        let entries = std::fs::read_dir(&dir).map_err(|source| Error::Io {
+        let entries = std::fs::read_dir(&dir).map_err(|reason| Error::Io {
             path: dir.clone(),
-            source,
+            reason,
         })?;
         let mut files = Vec::new();
         for entry in entries {
-            let entry = entry.map_err(|source| Error::Io {
+            let entry = entry.map_err(|reason| Error::Io {
                 path: dir.clone(),
-                source,
+                reason,
             })?;
             let path = entry.path();
             if path.extension().is_some_and(|e| e == "txt") && path.is_file() {

@@ -93,9 +93,9 @@ pub(crate) fn parse_id(field: &str, path: &Path, line: usize, column: &str) -> c
 
 /// Reads a whole file to a string, with the path in the error.
 pub(crate) fn read_text(path: &Path) -> crate::Result<String> {
-    std::fs::read_to_string(path).map_err(|source| crate::Error::Io {
+    std::fs::read_to_string(path).map_err(|reason| crate::Error::Io {
         path: path.to_path_buf(),
-        source,
+        reason,
     })
 }
 

@@ -8,6 +8,7 @@ use std::io::Write;
 
 use anyhow::{Result, ensure};
 use candle_core::{Device, Tensor};
+use clap::ValueEnum;
 use neurosym_core::dataset::EthUcyScene;
 use neurosym_core::metrics::Protocol;
 use neurosym_core::rng::Rng;
@@ -99,7 +100,9 @@ impl SganTrainer {
         ensure!(
             args.backend == Backend::Candle || args.discriminator == DiscriminatorArg::Off,
             "--discriminator {} needs --backend candle (the fast step has no adversarial term)",
-            format!("{:?}", args.discriminator).to_lowercase()
+            args.discriminator
+                .to_possible_value()
+                .map_or_else(String::new, |v| v.get_name().to_owned())
         );
         let data = SganData::load(args, &cfg, qtc, alpha_mode)?;
         // Social GAN: int(num_epochs * len(train scenes) / batch_size / d_steps), d_steps = 1.
