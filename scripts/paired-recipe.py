@@ -3,8 +3,9 @@
 
 Rows named "<variant> recipe, seed <n>" are paired by scene and training seed (the same data, the
 same seed, only the architecture differs): each variant against SGAN, NeuroSyM-SGAN against
-constant alpha (the QTC weighting alone), and the speed-gated NeuroSyM-SGAN (G = 0.2) against the
-ungated one. Negative = the first model better; the last column splits the mean by training
+constant alpha (the QTC weighting alone), the speed-gated NeuroSyM-SGAN (G = 0.2) against the
+ungated one, and the gated recipe at 4,000 iterations and with the per-agent variety term (λ = 1)
+against the gated recipe at 2,000. Negative = the first model better; the last column splits the mean by training
 seed. Prints Markdown;
 prints nothing when no pair exists.
 Usage: python3 scripts/paired-recipe.py runs/recipe/table-test-12-scene.jsonl
@@ -17,9 +18,10 @@ import sys
 
 ROW = re.compile(r"^(.*) recipe, seed (\d+)$")
 NAMES = {"NeuroSyM-SGAN": "NeuroSyM-SGAN", "sgan": "SGAN", "neurosym-sgan-const": "const-alpha",
-         "gate0.2": "gated (G = 0.2)"}
+         "gate0.2": "gated (G = 0.2)", "gate0.2_4000": "gated, 4,000 its",
+         "gate0.2_agent1": "gated, per-agent term λ = 1"}
 PAIRS = [("NeuroSyM-SGAN", "sgan"), ("neurosym-sgan-const", "sgan"), ("NeuroSyM-SGAN", "neurosym-sgan-const"),
-         ("gate0.2", "NeuroSyM-SGAN")]
+         ("gate0.2", "NeuroSyM-SGAN"), ("gate0.2_4000", "gate0.2"), ("gate0.2_agent1", "gate0.2")]
 
 runs = collections.defaultdict(dict)  # variant -> (scene, seed) -> line
 for line in open(sys.argv[1]):
