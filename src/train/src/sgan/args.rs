@@ -129,6 +129,11 @@ pub struct SganArgs {
     /// Generator learning rate.
     #[arg(long, default_value_t = 1e-4)]
     pub g_lr: f64,
+    /// Cosine decay of the generator learning rate from --g-lr at the first iteration to this at
+    /// the last (default: constant --g-lr, as SGAN).
+    #[arg(long)]
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub g_lr_final: Option<f64>,
     /// Discriminator learning rate.
     #[arg(long, default_value_t = 1e-3)]
     pub d_lr: f64,

@@ -6,6 +6,7 @@
 //! - [`step`]: the D step and the swappable G step ([`GeneratorStep`]; candle autograd is the
 //!   reference); `fast_step`: the same step on the fast path (`--backend fast`).
 //! - `best`: the best validated generator (`--keep best-val`).
+//! - `schedule`: the generator's learning-rate schedule (`--g-lr-final`).
 //! - `data`: windows and weighted samples of a run.
 //! - [`validation`]: the one-sample validation and its record.
 //! - [`trainer`]: [`SganTrainer`], the family as a [`crate::learner::Trainable`].
@@ -18,6 +19,7 @@ mod best;
 pub(crate) mod data;
 mod fast_step;
 pub mod models;
+mod schedule;
 pub mod step;
 pub mod trainer;
 pub mod validation;

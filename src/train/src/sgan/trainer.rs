@@ -24,6 +24,7 @@ use super::best::BestState;
 use super::data::SganData;
 use super::fast_step::FastStep;
 use super::models::Models;
+use super::schedule::cosine_lr;
 use super::step::{
     CandleGeneratorStep, GeneratorRecipe, GeneratorStep, Scores, discriminator_step,
 };
@@ -83,6 +84,10 @@ impl SganTrainer {
         ensure!(
             args.batch_size > 0 && args.best_k > 0,
             "--batch-size and --best-k must be positive"
+        );
+        ensure!(
+            args.g_lr_final.is_none_or(|lr| lr > 0.0 && lr.is_finite()),
+            "--g-lr-final must be finite and > 0"
         );
         ensure!(
             args.agent_variety_weight >= 0.0 && args.agent_variety_weight.is_finite(),
@@ -209,6 +214,9 @@ impl SganTrainer {
                 "noise_gate_speed".into(),
                 serde_json::json!(a.noise_gate_speed),
             );
+        }
+        if let Some(lr) = a.g_lr_final {
+            recipe.insert("g_lr_final".into(), serde_json::json!(lr));
         }
         if a.agent_variety_weight > 0.0 {
             recipe.insert(
@@ -345,6 +353,10 @@ impl Trainable for SganTrainer {
             losses.d = discriminator_step(&mut self.models, &b, &self.cfg, scores, rng)?;
         }
         let b = self.next_batch(loader, rng)?;
+        if let Some(end) = self.args.g_lr_final {
+            let lr = cosine_lr(self.args.g_lr, end, iteration, self.iterations);
+            self.models.opt_g.set_lr(lr);
+        }
         let g = self.generator_step.step(&mut self.models, &b, rng)?;
         (losses.g_l2, losses.g_adv) = (g.l2, g.adv);
         ensure!(
