@@ -283,23 +283,32 @@ fn l2_loss_matches_hand_values() -> TestResult {
     Ok(())
 }
 
-/// Scene 0 (1 agent) is best with sample 1, scene 1 (2 agents) with sample 2; per-agent mins would differ.
-#[test]
-fn variety_loss_picks_min_sample_per_scene() -> TestResult {
-    let dev = Device::Cpu;
-    let scenes = SceneIndex::from_sizes(&[1, 2], &dev)?;
-    let (t_len, k) = (2, 3);
-    // value of sample s, agent a (constant over t and xy): per-agent L = 2·2·v²
-    let v = [[3f32, 1., 1.], [1., 2., 2.], [2., 0.5, 0.]];
+/// Samples `(t_len, k·n, 2)` whose sample s, agent a is `v[s][a]` at every step, in x and y.
+fn constant_samples<const N: usize>(v: &[[f32; N]], t_len: usize) -> TestResult<Tensor> {
     let mut data = Vec::new();
     for _ in 0..t_len {
-        for vs in &v {
+        for vs in v {
             for &va in vs {
                 data.extend([va, va]);
             }
         }
     }
-    let fake = Tensor::from_vec(data, (t_len, k * 3, 2), &dev)?;
+    Ok(Tensor::from_vec(
+        data,
+        (t_len, v.len() * N, 2),
+        &Device::Cpu,
+    )?)
+}
+
+/// Scene 0 (1 agent) is best with sample 1, scene 1 (2 agents) with sample 2; per-agent mins would differ.
+#[test]
+fn variety_loss_picks_min_sample_per_scene() -> TestResult {
+    let dev = Device::Cpu;
+    let scenes = SceneIndex::from_sizes(&[1, 2], &dev)?;
+    let t_len = 2;
+    // value of sample s, agent a (constant over t and xy): per-agent L = 2·2·v²
+    let v = [[3f32, 1., 1.], [1., 2., 2.], [2., 0.5, 0.]];
+    let fake = constant_samples(&v, t_len)?;
     let gt = Tensor::zeros((t_len, 3, 2), DType::F32, &dev)?;
     // scene 0: L = [36, 4, 16] -> 4 / (1·2); scene 1: [8, 32, 1] -> 1 / (2·2)
     let loss = variety_loss(&fake, &gt, None, &scenes)?.to_scalar::<f32>()?;
@@ -314,18 +323,10 @@ fn variety_loss_picks_min_sample_per_scene() -> TestResult {
 fn agent_variety_loss_picks_min_sample_per_agent() -> TestResult {
     let dev = Device::Cpu;
     let scenes = SceneIndex::from_sizes(&[1, 2], &dev)?;
-    let (t_len, k) = (2, 3);
+    let t_len = 2;
     // value of sample s, agent a (constant over t and xy): per-agent L = 2·2·v²
     let v = [[3f32, 1., 2.], [1., 2., 0.5], [2., 0.5, 1.]];
-    let mut data = Vec::new();
-    for _ in 0..t_len {
-        for vs in &v {
-            for &va in vs {
-                data.extend([va, va]);
-            }
-        }
-    }
-    let fake = Tensor::from_vec(data, (t_len, k * 3, 2), &dev)?;
+    let fake = constant_samples(&v, t_len)?;
     let gt = Tensor::zeros((t_len, 3, 2), DType::F32, &dev)?;
     // scene 0: agent 0 best 4 -> 4 / (1·2); scene 1: agents 1 and 2 best 1 each (samples 2 and 1)
     // -> 2 / (2·2); the scene loss takes scene 1's best sample (2: 1 + 4) instead

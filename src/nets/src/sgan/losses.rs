@@ -92,22 +92,10 @@ pub fn agent_variety_loss(
     gt_rel: &Tensor,
     scenes: &SceneIndex,
 ) -> Result<Tensor> {
-    let (t_len, n, _) = gt_rel.dims3()?;
-    if n != scenes.num_agents() {
-        return Err(Error::Input(format!(
-            "gt_rel has {n} agents, the scene index {}",
-            scenes.num_agents()
-        )));
-    }
+    let t_len = check_agents(gt_rel, scenes)?;
     // (k, n) -> (n,) -> (S,)
     let per_scene = scenes.scene_sums(&first_min(&l2_loss_samples(fake_rel, gt_rel, None)?)?)?;
-    let sizes: Vec<f32> = scenes
-        .ranges()
-        .iter()
-        .map(|(a, b)| ((b - a) * t_len) as f32)
-        .collect();
-    let denom = Tensor::from_vec(sizes, scenes.num_scenes(), gt_rel.device())?;
-    Ok((per_scene / denom)?.sum_all()?)
+    Ok((per_scene / scene_steps(scenes, t_len, gt_rel.device())?)?.sum_all()?)
 }
 
 /// The variety (best-of-k) loss: per sample per scene `Σ_agents L`, min over the k samples, divided by
@@ -121,27 +109,14 @@ pub fn variety_loss(
     mask: Option<&Tensor>,
     scenes: &SceneIndex,
 ) -> Result<Tensor> {
-    let (t_len, n, _) = gt_rel.dims3()?;
-    if n != scenes.num_agents() {
-        return Err(Error::Input(format!(
-            "gt_rel has {n} agents, the scene index {}",
-            scenes.num_agents()
-        )));
-    }
+    let t_len = check_agents(gt_rel, scenes)?;
     // (k, n)
     let per_agent = l2_loss_samples(fake_rel, gt_rel, mask)?;
     // (k, n) -> (k, S) -> (S,)
     let best = first_min(&scenes.scene_sums(&per_agent)?)?;
     // (S,)
     let denom = match mask {
-        None => {
-            let sizes: Vec<f32> = scenes
-                .ranges()
-                .iter()
-                .map(|(a, b)| ((b - a) * t_len) as f32)
-                .collect();
-            Tensor::from_vec(sizes, scenes.num_scenes(), gt_rel.device())?
-        }
+        None => scene_steps(scenes, t_len, gt_rel.device())?,
         // (n, T) -> (n,) -> (S,)
         Some(mask) => scenes.scene_sums(&mask.sum(1)?)?,
     };
@@ -154,4 +129,26 @@ pub fn variety_loss(
 fn first_min(t: &Tensor) -> Result<Tensor> {
     let first = t.argmin_keepdim(0)?;
     Ok(t.contiguous()?.gather(&first, 0)?.squeeze(0)?)
+}
+
+/// The steps of `gt_rel` `(T, n, 2)` after checking that its n agents are the scene index's.
+fn check_agents(gt_rel: &Tensor, scenes: &SceneIndex) -> Result<usize> {
+    let (t_len, n, _) = gt_rel.dims3()?;
+    if n != scenes.num_agents() {
+        return Err(Error::Input(format!(
+            "gt_rel has {n} agents, the scene index {}",
+            scenes.num_agents()
+        )));
+    }
+    Ok(t_len)
+}
+
+/// Each scene's P·T `(S,)`, the variety losses' denominators without a mask.
+fn scene_steps(scenes: &SceneIndex, t_len: usize, device: &candle_core::Device) -> Result<Tensor> {
+    let sizes: Vec<f32> = scenes
+        .ranges()
+        .iter()
+        .map(|(a, b)| ((b - a) * t_len) as f32)
+        .collect();
+    Ok(Tensor::from_vec(sizes, scenes.num_scenes(), device)?)
 }
