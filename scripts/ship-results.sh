@@ -22,7 +22,7 @@ case "${1:-}" in
     # runs/recipe/<scene>_<pred>_recipe[_<arch>]_s0 -> models/results/recipe/<scene>_<pred>_<arch>_s0
     for scene in eth hotel univ zara1 zara2; do
       for pred in 12 8; do
-        for arch in neurosym-sgan sgan neurosym-sgan-const gate0.2; do
+        for arch in neurosym-sgan sgan neurosym-sgan-const gate0.2 gate0.2_4000; do
           src="runs/recipe/${scene}_${pred}_recipe_${arch}_s0.safetensors"
           [[ $arch == neurosym-sgan ]] && src="runs/recipe/${scene}_${pred}_recipe_s0.safetensors"
           if [[ -f "$src" ]]; then ship "$src" "models/results/recipe/${scene}_${pred}_${arch}_s0.safetensors"; fi
