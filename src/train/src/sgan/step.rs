@@ -202,7 +202,7 @@ fn g_losses(
     let mut l2 = variety_loss(&best_rel, &b.pred_gt_rel, None, &b.scenes)?;
     if w.agent > 0.0 {
         // decoder_h0's (k·n) rows are sample-major: agent a's own winner is row best_a · n + a
-        let rows = own_winner_rows(&per_agent.to_vec2::<f32>()?)?;
+        let rows = own_winner_rows(&per_agent)?;
         let h0 = m.g.decoder_h0(&ctx, z, &b.scenes, &last_obs_rel)?;
         let own_rel =
             m.g.decode_rows(&h0.index_select(&rows, 0)?, &last_obs_rel)?;
@@ -238,23 +238,13 @@ fn winners_then_last(per_scene: &[Vec<f32>], z: &Tensor) -> Result<Tensor> {
     Ok(Tensor::from_vec(z_pick, (2, s, d), &Device::Cpu)?)
 }
 
-/// The decoder rows `(n,)` of each agent's own winner: `best_a · n + a`, best_a the first minimum
-/// of `per_agent[k][a]` over k (as torch.min).
-fn own_winner_rows(per_agent: &[Vec<f32>]) -> Result<Tensor> {
-    let n = per_agent.first().map_or(0, Vec::len);
-    let rows: Vec<u32> = (0..n)
-        .map(|a| {
-            let best = (0..per_agent.len()).fold(0, |best, j| {
-                if per_agent[j][a] < per_agent[best][a] {
-                    j
-                } else {
-                    best
-                }
-            });
-            (best * n + a) as u32
-        })
-        .collect();
-    Ok(Tensor::from_vec(rows, n, &Device::Cpu)?)
+/// The decoder rows `(n,)` of each agent's own winner among `per_agent` `(k, n)`: `best_a · n + a`,
+/// best_a its first minimum over k (candle's `argmin`, as torch.min).
+fn own_winner_rows(per_agent: &Tensor) -> Result<Tensor> {
+    let best = per_agent.argmin(0)?.to_vec1::<u32>()?;
+    let n = best.len() as u32;
+    let rows: Vec<u32> = (0..n).map(|a| best[a as usize] * n + a).collect();
+    Ok(Tensor::from_vec(rows, best.len(), &Device::Cpu)?)
 }
 
 /// The adversarial G loss of one sample `fake_rel` `(pred_len, n, 2)` with D's `scores`, and
