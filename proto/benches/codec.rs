@@ -61,6 +61,7 @@ fn forecast() -> Forecast {
                             .collect()
                     })
                     .collect(),
+                modes: Vec::new(),
             })
             .collect(),
         interactions: None,

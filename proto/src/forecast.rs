@@ -57,14 +57,29 @@ pub struct ModelRef {
     pub version: String,
 }
 
-/// The forecast of one agent: K sample trajectories.
+/// The forecast of one agent: K sample trajectories, and its modes when asked for.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct AgentForecast {
     /// The agent's id from the snapshot.
     pub id: String,
     /// K trajectories, each of `horizon` points; point k (from 0) is at
-    /// `stamp + (k+1)·time_step`. A deterministic model returns K = 1.
+    /// `stamp + (k+1)·time_step`. A deterministic model returns K = 1. Sample k of every agent
+    /// belongs to one joint draw of the scene.
     pub samples: Vec<Vec<Point2>>,
+    /// Per-person modes, highest confidence first: at most `options.modes` paths, fewer when
+    /// fewer draws differ; empty unless the snapshot asked for modes.
+    #[serde(default)]
+    pub modes: Vec<PathMode>,
+}
+
+/// One mode of one agent: a path and how likely it is.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct PathMode {
+    /// The share of the model's draws in this mode's cluster, in (0, 1]; an agent's modes sum
+    /// to 1.
+    pub confidence: f64,
+    /// `horizon` points, timed as the samples.
+    pub path: Vec<Point2>,
 }
 
 /// The pairwise qualitative interactions (QTC) the model used as input.

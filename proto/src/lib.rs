@@ -58,8 +58,8 @@ pub mod zenoh_args;
 pub use codec::{Codec, DecodeError, ENCODING_BINCODE, ENCODING_JSON, EncodeError};
 pub use error_reply::{ErrorCode, ErrorReply};
 pub use forecast::{
-    AgentForecast, Forecast, Interactions, ModelRef, PairInteraction, Point2, Timings, Warning,
-    warning_codes,
+    AgentForecast, Forecast, Interactions, ModelRef, PairInteraction, PathMode, Point2, Timings,
+    Warning, warning_codes,
 };
 pub use health::{Health, HealthStatus};
 pub use limits::{BINCODE_CLAIM_LIMIT, DEFAULT_MAX_PAYLOAD_BYTES, DecodeLimits};

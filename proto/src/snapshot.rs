@@ -123,6 +123,14 @@ pub struct PredictOptions {
     /// server: a request still queued when it has passed is answered `deadline_exceeded`
     /// without running the model. Absent: no deadline.
     pub deadline_ms: Option<u64>,
+    /// Per-person modes K: each forecast agent also gets up to K paths with a confidence each
+    /// (summing to 1 per agent), clustered from `draws` joint draws of the model. Absent or
+    /// `null`: no modes. 0, or more than the server's `limits.max_modes`, is `bad_request`.
+    pub modes: Option<u32>,
+    /// Joint draws M the modes are reduced from (seeded like the samples); default: the
+    /// server's `modes.draws`. Fewer than `modes`, or more than `limits.max_samples`, is
+    /// `bad_request`; ignored without `modes`.
+    pub draws: Option<u32>,
 }
 
 /// Forecast horizon, in model steps or in seconds.

@@ -69,6 +69,12 @@ pub fn forecast() -> Forecast {
                     .collect()
             })
             .collect(),
+        modes: vec![PathMode {
+            confidence: 1.0,
+            path: (1..=12)
+                .map(|s| [x0 + vx * 0.4 * f64::from(s), 1.0])
+                .collect(),
+        }],
     };
     Forecast {
         version: PROTOCOL_VERSION,

@@ -5,7 +5,10 @@
 //! - [`track`]: points, stamped points and per-agent tracks.
 //! - [`dataset`]: readers for the ETH/UCY text files and the JRDB `bytes-cafe` CSV, and the data root.
 //! - [`window`]: Social-GAN scene windows (`obs_len + pred_len` frames, agents present throughout).
+//! - [`cafe_windows`]: the JRDB café's Social-GAN windows, split in time (train / val / test).
 //! - [`resample`]: timestamped histories at any rate → the model's fixed step, with the short-history policy.
+//! - [`modes`]: per-person modes (K paths with confidences) clustered from M joint draws.
+//! - [`mode_metrics`]: minADE_K, minFDE_K, miss rate and brier-minFDE_K of per-person modes.
 //! - [`metrics`]: ADE/FDE, best-of-K under the `scene` and `agent` protocols, DE-STD and FDE-STD.
 //! - [`cluster`]: DA-RNN clusters on JRDB (radius neighbours, static objects, padding, alpha) and windows.
 //! - [`cv`]: the constant-velocity predictor (`cv`), deterministic and sampled.
@@ -14,11 +17,14 @@
 //!
 //! No candle, no tokio, no zenoh: `cargo test -p neurosym-core` builds in seconds.
 
+pub mod cafe_windows;
 pub mod cluster;
 pub mod cv;
 pub mod dataset;
 pub mod error;
 pub mod metrics;
+pub mod mode_metrics;
+pub mod modes;
 pub mod qtc;
 pub mod resample;
 pub mod rng;

@@ -54,7 +54,7 @@ impl WindowConfig {
         self.obs_len + self.pred_len
     }
 
-    fn check(&self) -> Result<()> {
+    pub(crate) fn check(&self) -> Result<()> {
         if self.obs_len < 2 || self.pred_len == 0 || self.skip == 0 {
             return Err(Error::InvalidArgument(format!(
                 "window needs obs_len >= 2, pred_len >= 1, skip >= 1 (got {}, {}, {})",

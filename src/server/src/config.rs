@@ -8,6 +8,7 @@ use std::net::SocketAddr;
 use std::num::NonZeroUsize;
 use std::path::{Path, PathBuf};
 
+use neurosym_core::modes::{ClusterRule, ClusterSpace, ModeConfig, Representative};
 use neurosym_core::resample::{ResamplePolicy, ShortHistory};
 use neurosym_nets::fast::InferenceBackend;
 use serde::{Deserialize, Serialize};
@@ -57,6 +58,46 @@ pub struct ServeConfig {
     pub metrics_listen: Option<SocketAddr>,
     /// The streaming mode (`[stream]`).
     pub stream: StreamConfig,
+    /// How per-person modes are reduced from joint draws (`[modes]`).
+    pub modes: ModesConfig,
+}
+
+/// How per-person modes are made (`[modes]`; docs/protocol.md, "Modes").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ModesConfig {
+    /// Joint draws M a request's modes are reduced from when it does not say (`options.draws`).
+    pub draws: u32,
+    /// How each person's draws are grouped.
+    pub rule: ClusterRule,
+    /// What the grouping's distances look at.
+    pub space: ClusterSpace,
+    /// Which path stands for a group.
+    pub representative: Representative,
+}
+
+impl Default for ModesConfig {
+    fn default() -> Self {
+        let reduction = ModeConfig::default();
+        Self {
+            draws: 100,
+            rule: reduction.rule,
+            space: reduction.space,
+            representative: reduction.representative,
+        }
+    }
+}
+
+impl ModesConfig {
+    /// The reduction to `k` modes.
+    pub fn reduction(&self, k: usize) -> ModeConfig {
+        ModeConfig {
+            k,
+            rule: self.rule,
+            space: self.space,
+            representative: self.representative,
+        }
+    }
 }
 
 impl Default for ServeConfig {
@@ -78,6 +119,7 @@ impl Default for ServeConfig {
             probe_listen: None,
             metrics_listen: None,
             stream: StreamConfig::default(),
+            modes: ModesConfig::default(),
         }
     }
 }
@@ -94,8 +136,10 @@ pub struct Limits {
     pub max_history_points: usize,
     /// Most static objects in one snapshot.
     pub max_static_objects: usize,
-    /// Most samples K per agent.
+    /// Most samples K per agent, and most joint draws M of a request's modes.
     pub max_samples: u32,
+    /// Most per-person modes K a request may ask for (`options.modes`).
+    pub max_modes: u32,
     /// Longest horizon in steps (a model may serve less).
     pub max_horizon_steps: u32,
 }
@@ -107,7 +151,8 @@ impl Default for Limits {
             max_agents: 256,
             max_history_points: 1024,
             max_static_objects: 256,
-            max_samples: 100,
+            max_samples: 500,
+            max_modes: 20,
             max_horizon_steps: 64,
         }
     }
@@ -310,6 +355,18 @@ impl ServeConfig {
             "limits.max_samples",
             l.max_samples,
             "must be at least 1",
+        )?;
+        check(
+            l.max_modes >= 1,
+            "limits.max_modes",
+            l.max_modes,
+            "must be at least 1",
+        )?;
+        check(
+            (1..=l.max_samples).contains(&self.modes.draws),
+            "modes.draws",
+            self.modes.draws,
+            "must be between 1 and limits.max_samples",
         )?;
         check(
             l.max_horizon_steps >= 1,

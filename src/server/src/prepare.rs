@@ -8,6 +8,7 @@
 use std::collections::HashSet;
 use std::sync::atomic::{AtomicU64, Ordering};
 
+use neurosym_core::modes::ModeConfig;
 use neurosym_core::resample::{ShortHistory, resample, validate_history};
 use neurosym_core::track::{Point, StampedPoint};
 use neurosym_nets::predictor::{ModelSpec, PredictJob, PredictOptions, PreparedScene, check_job};
@@ -124,7 +125,62 @@ pub fn validate(s: &Snapshot, limits: &Limits) -> Result<(), ServeError> {
         }
         _ => {}
     }
-    Ok(())
+    validate_modes(&s.options, limits)
+}
+
+/// `options.modes` in 1..=`max_modes` and `options.draws` in 1..=`max_samples`.
+fn validate_modes(o: &neurosym_proto::PredictOptions, limits: &Limits) -> Result<(), ServeError> {
+    match o.modes {
+        Some(0) => {
+            return Err(ServeError::BadOption {
+                option: "options.modes",
+                reason: "must be at least 1".into(),
+            });
+        }
+        Some(k) if k > limits.max_modes => {
+            return Err(limit(
+                format!("options.modes is {k}"),
+                "max_modes",
+                limits.max_modes,
+            ));
+        }
+        _ => {}
+    }
+    match o.draws {
+        Some(0) => Err(ServeError::BadOption {
+            option: "options.draws",
+            reason: "must be at least 1".into(),
+        }),
+        Some(m) if m > limits.max_samples => Err(limit(
+            format!("options.draws is {m}"),
+            "max_samples",
+            limits.max_samples,
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// The draws a request's forward makes (M when it asks for modes, else its K samples) and its
+/// mode reduction; M below the modes asked is `bad_request`.
+fn draws_and_modes(
+    s: &Snapshot,
+    cfg: &ServeConfig,
+    samples: usize,
+) -> Result<(usize, Option<ModeConfig>), ServeError> {
+    let Some(k) = s.options.modes else {
+        return Ok((samples, None));
+    };
+    let m = s.options.draws.unwrap_or(cfg.modes.draws);
+    if m < k {
+        return Err(ServeError::BadOption {
+            option: "options.draws",
+            reason: format!("{m} draws cannot make {k} modes (draws must be at least modes)"),
+        });
+    }
+    Ok((
+        samples.max(m as usize),
+        Some(cfg.modes.reduction(k as usize)),
+    ))
 }
 
 fn core_history(history: &[neurosym_proto::StampedPoint]) -> Vec<StampedPoint> {
@@ -139,8 +195,12 @@ fn core_history(history: &[neurosym_proto::StampedPoint]) -> Vec<StampedPoint> {
 pub struct PreparedRequest {
     /// The resampled scene: every agent of the snapshot, in snapshot order.
     pub scene: PreparedScene,
-    /// Samples, horizon and seed.
+    /// Draws, horizon and seed of the forward.
     pub options: PredictOptions,
+    /// Joint samples returned per agent (the first of the draws).
+    pub samples: usize,
+    /// The reduction of each agent's draws to modes, when asked for.
+    pub modes: Option<ModeConfig>,
     /// Indices (into the snapshot's agents) of the agents to return, ascending.
     pub outputs: Vec<usize>,
     /// Warnings for the forecast.
@@ -319,6 +379,7 @@ pub fn prepare(
     let (horizon, rounded) = horizon_steps(s.options.horizon, spec, &cfg.limits)?;
     warnings.extend(rounded);
     let samples = s.options.samples.unwrap_or(cfg.default_samples) as usize;
+    let (draws, modes) = draws_and_modes(s, cfg, samples)?;
 
     let outputs = match &s.options.agents {
         None => (0..p).collect(),
@@ -355,7 +416,7 @@ pub fn prepare(
         static_objects,
     };
     let options = PredictOptions {
-        samples,
+        samples: draws,
         horizon,
         seed: s.options.seed.unwrap_or_else(draw_seed),
     };
@@ -382,6 +443,8 @@ pub fn prepare(
     Ok(PreparedRequest {
         scene,
         options,
+        samples,
+        modes,
         outputs,
         warnings,
         interactions,

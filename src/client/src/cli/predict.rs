@@ -214,6 +214,7 @@ mod tests {
         AgentForecast {
             id: "ped-1".into(),
             samples,
+            modes: Vec::new(),
         }
     }
 

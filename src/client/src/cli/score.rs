@@ -12,7 +12,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, ensure};
 use clap::{Args, ValueEnum};
-use neurosym_core::dataset::{Row, read_eth_ucy, read_jrdb};
+use neurosym_core::cafe_windows::cafe_rows;
+use neurosym_core::dataset::{Row, read_eth_ucy};
 use neurosym_core::metrics::{Evaluation, MetricSummary, Protocol, window_errors};
 use neurosym_core::rng::Rng;
 use neurosym_core::track::Point;
@@ -91,15 +92,7 @@ pub fn read_windows(
 ) -> anyhow::Result<Vec<SceneWindow>> {
     let rows: Vec<Row> = match format {
         TracksFormat::EthUcy => read_eth_ucy(path)?,
-        TracksFormat::Jrdb => read_jrdb(path)?
-            .into_iter()
-            .map(|r| Row {
-                frame: r.frame,
-                ped: r.ped,
-                x: r.x,
-                y: r.y,
-            })
-            .collect(),
+        TracksFormat::Jrdb => cafe_rows(path)?,
     };
     Ok(windows_from_rows(&rows, &WindowConfig::sgan(pred_len), 0))
 }

@@ -168,6 +168,12 @@ pub struct SganArgs {
     /// probability 1/2.
     #[arg(long)]
     pub augment: bool,
+    /// Add the JRDB café's train windows to training and its val windows to validation (the
+    /// café split in time, `neurosym_core::cafe_windows`), repeated this many times in the
+    /// training set (0 = ETH/UCY only, as before).
+    #[arg(long, default_value_t = 0)]
+    #[serde(skip_serializing_if = "is_zero_usize")]
+    pub cafe_repeat: usize,
     /// The discriminator.
     #[arg(long, value_enum, default_value_t = DiscriminatorArg::Off)]
     pub discriminator: DiscriminatorArg,
@@ -202,4 +208,10 @@ impl SganArgs {
 /// checkpoints of runs from before it existed still resume.
 fn is_zero(w: &f64) -> bool {
     *w == 0.0
+}
+
+/// serde's `skip_serializing_if` for counts that are off at 0 (checkpoints of runs without them
+/// keep resuming).
+fn is_zero_usize(n: &usize) -> bool {
+    *n == 0
 }

@@ -3,9 +3,10 @@
 //! pair weights (CND alpha, or the ablation's constant, by default the mean neighbour alpha).
 
 use std::collections::BTreeMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, ensure};
+use neurosym_core::cafe_windows::cafe_windows;
 use neurosym_core::dataset::{EthUcyScene, Split, data_root};
 use neurosym_core::qtc::QtcConfig;
 use neurosym_core::window::{SceneWindow, WindowConfig, WindowSet};
@@ -107,10 +108,28 @@ fn load_splits(args: &SganArgs, wcfg: WindowConfig) -> Result<Splits> {
         w
     };
     let mut splits = dataset_splits(&root, &args.dataset, wcfg)?;
+    if args.cafe_repeat > 0 {
+        add_cafe(&mut splits, &root, &wcfg, args.cafe_repeat)?;
+    }
     splits.train = limit(splits.train);
     splits.val = limit(splits.val);
     splits.test = limit(splits.test);
     Ok(splits)
+}
+
+/// Adds the café's train windows (`repeat` times) and val windows to `splits` (the café's test
+/// windows stay out: they are only for reporting).
+fn add_cafe(splits: &mut Splits, root: &Path, wcfg: &WindowConfig, repeat: usize) -> Result<()> {
+    let source = usize::MAX; // not one of the ETH/UCY files
+    let train = cafe_windows(root, Split::Train, wcfg, source)?;
+    for _ in 0..repeat {
+        splits.train.extend(train.iter().cloned());
+    }
+    splits
+        .val
+        .extend(cafe_windows(root, Split::Val, wcfg, source)?);
+    splits.train_scenes.push("cafe".to_string());
+    Ok(())
 }
 
 /// The windows of a `--dataset` (a held-out scene, or `all`) under the data `root`.
