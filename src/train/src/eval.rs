@@ -10,14 +10,18 @@ use clap::{Args, ValueEnum};
 use std::path::Path;
 use std::sync::Arc;
 
+use neurosym_core::cafe_windows::cafe_windows;
 use neurosym_core::cv::ConstantVelocity;
+use neurosym_core::mode_metrics::ModeSummary;
+use neurosym_core::modes::{ClusterRule, ClusterSpace, ModeConfig, Representative};
 use neurosym_core::dataset::{EthUcyScene, Split, data_root};
 use neurosym_core::metrics::{COLLISION_DISTANCE, CollisionSummary, MetricSummary, Protocol};
-use neurosym_core::window::{WindowConfig, WindowSet};
+use neurosym_core::window::{SceneWindow, WindowConfig, WindowSet};
 use neurosym_nets::loader::load_predictor;
 use neurosym_nets::predictor::{CvPredictor, Predictor};
 
-use crate::evaluate::evaluate_windows_with;
+use crate::evaluate::{EvalPlan, evaluate_windows_with};
+use crate::mode_scoring::ModesPlan;
 use serde::Serialize;
 
 /// Arguments of `neurosym-train eval`.
@@ -37,8 +41,12 @@ pub struct EvalArgs {
     /// tuned on the train splits for --protocol and --pred-len.
     #[arg(long, value_name = "STD")]
     pub cv_speed_std: Option<f64>,
-    /// Test scene, or `all` for the five leave-one-out scenes and their average, or `jrdb-cafe`
-    /// (DA-RNN model files and `cv`: RMSE, MAE, ADE, FDE on the café windows; docs/darnn.md).
+    /// What to evaluate on, comma-separated, averaged plainly when more than one: a scene (its
+    /// leave-one-out `--split`), `all` (the five scenes), `union` (every ETH/UCY recording's
+    /// `--split` file once: the split a model trained with `--dataset all` was validated on),
+    /// `cafe` (the JRDB café's Social-GAN windows, split in time: `--split` train / val / test);
+    /// or alone `jrdb-cafe` (DA-RNN model files and `cv`: RMSE, MAE, ADE, FDE on the café's
+    /// DA-RNN windows; docs/darnn.md).
     #[arg(long, default_value = "all")]
     dataset: String,
     /// Predicted steps (0.4 s each).
@@ -57,6 +65,22 @@ pub struct EvalArgs {
     /// Seed of the sampling; the same seed gives the same numbers.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Also score per-person modes at these K (comma-separated, e.g. 1,6,10,20), each reduced
+    /// from the same `--draws` joint draws (docs/metrics.md).
+    #[arg(long, value_delimiter = ',')]
+    modes: Vec<usize>,
+    /// Joint draws M per window that the modes are reduced from (at least the largest K).
+    #[arg(long, default_value_t = 100)]
+    draws: usize,
+    /// How each person's draws are grouped into modes.
+    #[arg(long, value_enum, default_value_t = ModeConfig::default().rule)]
+    cluster_rule: ClusterRule,
+    /// What the grouping's distances look at.
+    #[arg(long, value_enum, default_value_t = ModeConfig::default().space)]
+    cluster_space: ClusterSpace,
+    /// Which path stands for a mode.
+    #[arg(long, value_enum, default_value_t = ModeConfig::default().representative)]
+    representative: Representative,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
@@ -90,6 +114,32 @@ struct Report {
     scenes: BTreeMap<String, MetricSummary>,
     average: Option<Average>,
     collision: CollisionReport,
+    /// The per-person modes' metrics, when `--modes` asked for them.
+    #[serde(skip_serializing_if = "ModesReport::is_empty")]
+    modes: ModesReport,
+}
+
+/// The modes' metrics per evaluation set, and their plain mean over the sets.
+#[derive(Debug, Serialize)]
+struct ModesReport {
+    plan: Option<ModesPlanReport>,
+    scenes: BTreeMap<String, Vec<ModeSummary>>,
+    average: Option<Vec<ModeSummary>>,
+}
+
+impl ModesReport {
+    fn is_empty(&self) -> bool {
+        self.plan.is_none()
+    }
+}
+
+/// How the modes were made.
+#[derive(Debug, Serialize)]
+struct ModesPlanReport {
+    draws: usize,
+    rule: ClusterRule,
+    space: ClusterSpace,
+    representative: Representative,
 }
 
 /// Collision rates (docs/metrics.md): of the model's samples and of the ground-truth futures.
@@ -164,50 +214,42 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         "--cv-angle-std and --cv-speed-std must be finite and >= 0"
     );
     let model = load_model(&args.model, args.pred_len as usize, spread)?;
-    let scenes: Vec<EthUcyScene> = if args.dataset == "all" {
-        EthUcyScene::ALL.to_vec()
-    } else {
-        vec![args.dataset.parse().context("--dataset")?]
-    };
     let root = data_root(args.data_root.as_deref());
     let cfg = WindowConfig::sgan(args.pred_len as usize);
+    let sets = eval_sets(&args.dataset, &root, args.split, &cfg)?;
+    let modes_plan = modes_plan(args)?;
     let mut results = BTreeMap::new();
     let mut collisions = BTreeMap::new();
-    for scene in &scenes {
-        let split = args.split;
-        let set = WindowSet::eth_ucy(&root, *scene, split, cfg).with_context(|| {
-            format!(
-                "loading the {scene} {} split from {}",
-                split.name(),
-                root.display()
-            )
-        })?;
-        // One seed stream per scene: a scene's numbers do not depend on which others are evaluated.
-        let outcome = evaluate_windows_with(
-            model.as_ref(),
-            &set.windows,
-            &cfg,
-            args.samples as usize,
-            &[args.protocol],
-            true,
-            args.seed,
-            *scene as u64,
-        )?;
-        results.insert(scene.name().to_string(), outcome.summaries[0]);
+    let mut modes = BTreeMap::new();
+    for set in &sets {
+        let plan = EvalPlan {
+            samples: args.samples as usize,
+            protocols: vec![args.protocol],
+            collisions: true,
+            modes: modes_plan.clone(),
+            seed: args.seed,
+            stream: set.stream,
+        };
+        let outcome = evaluate_windows_with(model.as_ref(), &set.windows, &cfg, &plan)?;
+        results.insert(set.name.clone(), outcome.summaries[0]);
         let (m, g): (CollisionSummary, CollisionSummary) = (
             outcome.collisions.unwrap_or_default(),
             outcome.gt_collisions.unwrap_or_default(),
         );
         collisions.insert(
-            scene.name().to_string(),
+            set.name.clone(),
             SceneCollisions {
                 model: m.rate,
                 ground_truth: g.rate,
                 n_windows: m.n_windows,
             },
         );
+        if !outcome.modes.is_empty() {
+            modes.insert(set.name.clone(), outcome.modes);
+        }
     }
-    let average = (scenes.len() > 1).then(|| {
+    let several = sets.len() > 1;
+    let average = several.then(|| {
         let n = results.len() as f64;
         let mean = |f: fn(&MetricSummary) -> f64| results.values().map(f).sum::<f64>() / n;
         Average {
@@ -217,7 +259,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             fde_std: mean(|s| s.fde_std),
         }
     });
-    let collision_average = (scenes.len() > 1).then(|| {
+    let collision_average = several.then(|| {
         let n = collisions.len() as f64;
         SceneCollisions {
             model: collisions.values().map(|c| c.model).sum::<f64>() / n,
@@ -225,6 +267,8 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             n_windows: collisions.values().map(|c| c.n_windows).sum(),
         }
     });
+    let modes_average = (several && !modes.is_empty()).then(|| average_modes(&modes));
+    let order: Vec<String> = sets.iter().map(|s| s.name.clone()).collect();
     let report = Report {
         model: args.model.clone(),
         cv: (args.model == "cv" && args.samples > 1).then_some(spread),
@@ -241,16 +285,29 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             scenes: collisions,
             average: collision_average,
         },
+        modes: ModesReport {
+            plan: modes_plan.map(|p| ModesPlanReport {
+                draws: p.draws,
+                rule: p.reduction.rule,
+                space: p.reduction.space,
+                representative: p.reduction.representative,
+            }),
+            scenes: modes,
+            average: modes_average,
+        },
     };
     let mut out = std::io::stdout().lock();
     match args.format {
         Format::Json => writeln!(out, "{}", serde_json::to_string_pretty(&report)?)?,
-        Format::Table => write_table(&mut out, &report, &scenes)?,
+        Format::Table => {
+            write_table(&mut out, &report, &order)?;
+            write_modes_table(&mut out, &report.modes, &order)?;
+        }
     }
     Ok(())
 }
 
-fn write_table(out: &mut impl Write, r: &Report, order: &[EthUcyScene]) -> Result<()> {
+fn write_table(out: &mut impl Write, r: &Report, order: &[String]) -> Result<()> {
     let spread = r.cv.map_or(String::new(), |c| {
         format!(
             ", CV-S angle std {}°, speed std {}",
@@ -269,7 +326,7 @@ fn write_table(out: &mut impl Write, r: &Report, order: &[EthUcyScene]) -> Resul
     writeln!(out, "|---|---|---|---|---|---|---|---|---|")?;
     let c = &r.collision;
     for scene in order {
-        if let (Some(s), Some(k)) = (r.scenes.get(scene.name()), c.scenes.get(scene.name())) {
+        if let (Some(s), Some(k)) = (r.scenes.get(scene), c.scenes.get(scene)) {
             writeln!(
                 out,
                 "| {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {} | {} |",
@@ -303,5 +360,152 @@ fn write_table(out: &mut impl Write, r: &Report, order: &[EthUcyScene]) -> Resul
          per sample, averaged over samples and windows with two or more agents (docs/metrics.md).",
         c.threshold_m
     )?;
+    Ok(())
+}
+
+/// One set of windows an evaluation scores, with its seed stream.
+struct EvalSet {
+    name: String,
+    windows: Vec<SceneWindow>,
+    stream: u64,
+}
+
+/// The seed stream of the café's windows (the scenes use their index, 0..5).
+const CAFE_STREAM: u64 = 100;
+/// The seed stream of the union of the ETH/UCY files.
+const UNION_STREAM: u64 = 101;
+
+/// The sets of `--dataset` (comma-separated names; `all` = the five scenes).
+fn eval_sets(dataset: &str, root: &Path, split: Split, cfg: &WindowConfig) -> Result<Vec<EvalSet>> {
+    let mut sets = Vec::new();
+    for name in dataset.split(',').map(str::trim) {
+        match name {
+            "all" => {
+                for scene in EthUcyScene::ALL {
+                    sets.push(scene_set(scene, root, split, cfg)?);
+                }
+            }
+            "union" => sets.push(EvalSet {
+                name: "union".into(),
+                windows: union_windows(root, split, cfg)?,
+                stream: UNION_STREAM,
+            }),
+            "cafe" => sets.push(EvalSet {
+                name: "cafe".into(),
+                windows: cafe_windows(root, split, cfg, 0)?,
+                stream: CAFE_STREAM,
+            }),
+            scene => {
+                let scene: EthUcyScene = scene.parse().context("--dataset")?;
+                sets.push(scene_set(scene, root, split, cfg)?);
+            }
+        }
+    }
+    Ok(sets)
+}
+
+fn scene_set(scene: EthUcyScene, root: &Path, split: Split, cfg: &WindowConfig) -> Result<EvalSet> {
+    let set = WindowSet::eth_ucy(root, scene, split, *cfg).with_context(|| {
+        format!(
+            "loading the {scene} {} split from {}",
+            split.name(),
+            root.display()
+        )
+    })?;
+    Ok(EvalSet {
+        name: scene.name().to_string(),
+        windows: set.windows,
+        stream: scene as u64,
+    })
+}
+
+/// Every ETH/UCY recording's `split` file once (the files of the five scenes' splits, deduplicated
+/// by name), as `train sgan --dataset all` reads them.
+fn union_windows(root: &Path, split: Split, cfg: &WindowConfig) -> Result<Vec<SceneWindow>> {
+    let mut files: BTreeMap<std::ffi::OsString, PathBuf> = BTreeMap::new();
+    for scene in EthUcyScene::ALL {
+        for f in scene.split_files(root, split)? {
+            if let Some(name) = f.file_name() {
+                files.entry(name.to_owned()).or_insert(f);
+            }
+        }
+    }
+    Ok(WindowSet::from_files(files.into_values().collect(), *cfg)?.windows)
+}
+
+/// The modes plan of `--modes` (none when empty); `--draws` below the largest K is an error.
+fn modes_plan(args: &EvalArgs) -> Result<Option<ModesPlan>> {
+    if args.modes.is_empty() {
+        return Ok(None);
+    }
+    let largest = args.modes.iter().copied().max().unwrap_or(0);
+    anyhow::ensure!(
+        !args.modes.contains(&0) && args.draws >= largest,
+        "--modes must be at least 1 and --draws ({}) at least the largest of them ({largest})",
+        args.draws
+    );
+    Ok(Some(ModesPlan {
+        draws: args.draws,
+        ks: args.modes.clone(),
+        reduction: ModeConfig {
+            k: largest,
+            rule: args.cluster_rule,
+            space: args.cluster_space,
+            representative: args.representative,
+        },
+    }))
+}
+
+/// The plain mean over the sets of each K's metrics (agents summed).
+fn average_modes(modes: &BTreeMap<String, Vec<ModeSummary>>) -> Vec<ModeSummary> {
+    let n = modes.len().max(1) as f64;
+    let first = modes.values().next().cloned().unwrap_or_default();
+    first
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let mean = |f: fn(&ModeSummary) -> f64| modes.values().map(|v| f(&v[i])).sum::<f64>() / n;
+            ModeSummary {
+                k: s.k,
+                n_agents: modes.values().map(|v| v[i].n_agents).sum(),
+                min_ade: mean(|m| m.min_ade),
+                min_fde: mean(|m| m.min_fde),
+                miss_rate: mean(|m| m.miss_rate),
+                brier_min_fde: mean(|m| m.brier_min_fde),
+            }
+        })
+        .collect()
+}
+
+/// The modes' table: per set and K, minADE / minFDE / MR / brier-minFDE.
+fn write_modes_table(out: &mut impl Write, r: &ModesReport, order: &[String]) -> Result<()> {
+    let Some(plan) = &r.plan else {
+        return Ok(());
+    };
+    writeln!(
+        out,
+        "\nPer-person modes from {} draws ({}, {}, {}):\n",
+        plan.draws, plan.rule, plan.space, plan.representative
+    )?;
+    writeln!(out, "| scene | K | minADE | minFDE | MR % | brier-minFDE | agents |")?;
+    writeln!(out, "|---|---|---|---|---|---|---|")?;
+    let rows = order
+        .iter()
+        .filter_map(|name| r.scenes.get(name).map(|m| (name.as_str(), m)))
+        .chain(r.average.as_ref().map(|m| ("AVG", m)));
+    for (name, summaries) in rows {
+        for m in summaries {
+            writeln!(
+                out,
+                "| {name} | {} | {:.3} | {:.3} | {:.1} | {:.3} | {} |",
+                m.k,
+                m.min_ade,
+                m.min_fde,
+                100.0 * m.miss_rate,
+                m.brier_min_fde,
+                m.n_agents
+            )?;
+        }
+    }
     Ok(())
 }

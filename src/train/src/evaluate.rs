@@ -8,7 +8,10 @@ use neurosym_core::metrics::{
 };
 use neurosym_core::rng::Rng;
 use neurosym_core::window::{SceneWindow, WindowConfig};
-use neurosym_nets::predictor::{PredictJob, PredictOptions, Predictor, PreparedScene};
+use neurosym_core::mode_metrics::ModeSummary;
+use neurosym_nets::predictor::{PredictJob, PredictOptions, Prediction, Predictor, PreparedScene};
+
+use crate::mode_scoring::{ModeScorer, ModesPlan};
 
 /// Windows per `predict_batch` call.
 const EVAL_BATCH: usize = 64;
@@ -33,17 +36,41 @@ pub fn evaluate_windows(
     seed: u64,
     stream: u64,
 ) -> Result<MetricSummary> {
-    let outcome = evaluate_windows_with(
-        predictor,
-        windows,
-        wcfg,
+    let plan = EvalPlan {
         samples,
-        &[protocol],
-        false,
+        protocols: vec![protocol],
+        collisions: false,
+        modes: None,
         seed,
         stream,
-    )?;
-    Ok(outcome.summaries[0])
+    };
+    Ok(evaluate_windows_with(predictor, windows, wcfg, &plan)?.summaries[0])
+}
+
+/// What one pass of [`evaluate_windows_with`] measures.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EvalPlan {
+    /// Joint samples K scored best-of-K (the first K of the draws).
+    pub samples: usize,
+    /// The best-of-K protocols, each scored on the same samples.
+    pub protocols: Vec<Protocol>,
+    /// Also measure the collision rate ([`COLLISION_DISTANCE`]) of the samples and of the truth.
+    pub collisions: bool,
+    /// Also reduce M draws to per-person modes and score them.
+    pub modes: Option<ModesPlan>,
+    /// The run seed.
+    pub seed: u64,
+    /// The seed stream (one per scene: a scene's numbers do not depend on the others).
+    pub stream: u64,
+}
+
+impl EvalPlan {
+    /// Draws per window: the samples, or the modes' M when more.
+    fn draws(&self) -> usize {
+        self.modes
+            .as_ref()
+            .map_or(self.samples, |m| m.draws.max(self.samples))
+    }
 }
 
 /// What [`evaluate_windows_with`] measured in one pass over the windows.
@@ -55,21 +82,18 @@ pub struct WindowsOutcome {
     pub collisions: Option<CollisionSummary>,
     /// Collision rate of the ground-truth futures (when asked for).
     pub gt_collisions: Option<CollisionSummary>,
+    /// The modes' metrics per K (when asked for).
+    pub modes: Vec<ModeSummary>,
 }
 
-/// As [`evaluate_windows`], scoring the same samples under each of `protocols` and, when
-/// `collisions`, measuring the collision rate ([`COLLISION_DISTANCE`]) of the samples and of the
-/// ground truth. Every summary equals what [`evaluate_windows`] gives for its protocol.
-#[allow(clippy::too_many_arguments)]
+/// As [`evaluate_windows`], scoring the same samples under each of the plan's protocols and, as
+/// it asks, the collision rate and the per-person modes. Every summary equals what
+/// [`evaluate_windows`] gives for its protocol when the plan draws no more than its samples.
 pub fn evaluate_windows_with(
     predictor: &dyn Predictor,
     windows: &[SceneWindow],
     wcfg: &WindowConfig,
-    samples: usize,
-    protocols: &[Protocol],
-    collisions: bool,
-    seed: u64,
-    stream: u64,
+    plan: &EvalPlan,
 ) -> Result<WindowsOutcome> {
     let (obs_len, pred_len) = (wcfg.obs_len, wcfg.pred_len);
     anyhow::ensure!(
@@ -79,64 +103,72 @@ pub fn evaluate_windows_with(
         predictor.spec().obs_len,
         predictor.spec().max_horizon
     );
-    let mut evs: Vec<Evaluation> = protocols
+    let mut evs: Vec<Evaluation> = plan
+        .protocols
         .iter()
         .map(|p| Evaluation::new(*p, pred_len))
         .collect();
     let (mut cr, mut gt_cr) = (CollisionRate::new(), CollisionRate::new());
+    let mut modes = plan.modes.clone().map(ModeScorer::new);
     for (c, chunk) in windows.chunks(EVAL_BATCH).enumerate() {
-        let scenes: Vec<PreparedScene> = chunk
-            .iter()
-            .map(|w| PreparedScene {
-                obs_len,
-                num_agents: w.num_agents(),
-                positions: w.head(obs_len).to_vec(),
-                static_objects: Vec::new(),
-            })
-            .collect();
-        let jobs: Vec<PredictJob<'_>> = scenes
-            .iter()
-            .enumerate()
-            .map(|(i, scene)| PredictJob {
-                scene,
-                options: PredictOptions {
-                    samples,
-                    horizon: pred_len,
-                    seed: window_seed(seed, stream, c * EVAL_BATCH + i),
-                },
-            })
-            .collect();
-        let predictions = predictor.predict_batch(&jobs)?;
+        let predictions = predict_chunk(predictor, chunk, wcfg, plan, c * EVAL_BATCH)?;
         for (w, p) in chunk.iter().zip(&predictions) {
-            let p_agents = w.num_agents();
-            let errors = window_errors(&p.positions, w.tail(obs_len), samples, pred_len, p_agents);
+            let (p_agents, truth) = (w.num_agents(), w.tail(obs_len));
+            // Deterministic models return one sample whatever was asked.
+            let k = p.samples.min(plan.samples);
+            let joint = &p.positions[..k * pred_len * p_agents];
+            let errors = window_errors(joint, truth, k, pred_len, p_agents);
             for ev in &mut evs {
                 ev.add(&errors);
             }
-            if collisions {
+            if plan.collisions {
                 let d = COLLISION_DISTANCE;
-                cr.add(&collision_fractions(
-                    &p.positions,
-                    samples,
-                    pred_len,
-                    p_agents,
-                    d,
-                ));
-                gt_cr.add(&collision_fractions(
-                    w.tail(obs_len),
-                    1,
-                    pred_len,
-                    p_agents,
-                    d,
-                ));
+                cr.add(&collision_fractions(joint, k, pred_len, p_agents, d));
+                gt_cr.add(&collision_fractions(truth, 1, pred_len, p_agents, d));
+            }
+            if let Some(scorer) = &mut modes {
+                scorer.add(&p.positions, truth, pred_len, p_agents)?;
             }
         }
     }
     Ok(WindowsOutcome {
         summaries: evs.iter().map(Evaluation::summary).collect(),
-        collisions: collisions.then(|| cr.summary()),
-        gt_collisions: collisions.then(|| gt_cr.summary()),
+        collisions: plan.collisions.then(|| cr.summary()),
+        gt_collisions: plan.collisions.then(|| gt_cr.summary()),
+        modes: modes.map_or(Vec::new(), |m| m.summaries()),
     })
+}
+
+/// The predictions of one chunk of windows, the first at index `first` of the run.
+fn predict_chunk(
+    predictor: &dyn Predictor,
+    chunk: &[SceneWindow],
+    wcfg: &WindowConfig,
+    plan: &EvalPlan,
+    first: usize,
+) -> Result<Vec<Prediction>> {
+    let scenes: Vec<PreparedScene> = chunk
+        .iter()
+        .map(|w| PreparedScene {
+            obs_len: wcfg.obs_len,
+            num_agents: w.num_agents(),
+            positions: w.head(wcfg.obs_len).to_vec(),
+            static_objects: Vec::new(),
+        })
+        .collect();
+    let jobs: Vec<PredictJob<'_>> = scenes
+        .iter()
+        .enumerate()
+        .map(|(i, scene)| PredictJob {
+            scene,
+            options: PredictOptions {
+                samples: plan.draws(),
+                horizon: wcfg.pred_len,
+                seed: window_seed(plan.seed, plan.stream, first + i),
+            },
+        })
+        .collect();
+    Ok(predictor.predict_batch(&jobs)?)
 }
 
 #[cfg(test)]
@@ -153,7 +185,15 @@ mod tests {
         let set = WindowSet::eth_ucy(&data_root(None), EthUcyScene::Eth, Split::Test, cfg)?;
         let cv = CvPredictor::new(0.4, 8, 8).with_model(ConstantVelocity::SCHOLLER);
         let both = [Protocol::Scene, Protocol::Agent];
-        let o = evaluate_windows_with(&cv, &set.windows, &cfg, 20, &both, true, 0, 0)?;
+        let plan = EvalPlan {
+            samples: 20,
+            protocols: both.to_vec(),
+            collisions: true,
+            modes: None,
+            seed: 0,
+            stream: 0,
+        };
+        let o = evaluate_windows_with(&cv, &set.windows, &cfg, &plan)?;
         for (i, p) in both.into_iter().enumerate() {
             let one = evaluate_windows(&cv, &set.windows, &cfg, 20, p, 0, 0)?;
             assert_eq!(o.summaries[i], one);

@@ -13,7 +13,8 @@
 //!   directory and its log, the progress bar and wall clock).
 //! - [`batch`]: training samples (windows + NeuroSyM weights), collation, the shuffling loader.
 //! - [`eval`]: `neurosym-train eval` (arguments, report as a table or JSON).
-//! - [`evaluate`]: best-of-K evaluation of any predictor on scene windows.
+//! - [`evaluate`]: best-of-K evaluation of any predictor on scene windows; [`mode_scoring`] scores
+//!   the per-person modes of its draws.
 //! - [`plot`]: `neurosym-train plot`, a PNG of test windows with K samples per model; one panel
 //!   of it is [`plot_panel`].
 //! - [`curves`]: `neurosym-train curves`, validation ADE/FDE against iterations from model files'
@@ -31,6 +32,7 @@ pub mod evaluate;
 pub mod held_out;
 pub mod learner;
 pub mod legacy_args;
+pub mod mode_scoring;
 pub mod plot;
 pub mod plot_panel;
 pub mod plot_text;

@@ -23,7 +23,7 @@ use neurosym_core::window::{WindowConfig, WindowSet};
 use neurosym_nets::predictor::CvPredictor;
 
 use crate::eval::Format;
-use crate::evaluate::evaluate_windows_with;
+use crate::evaluate::{EvalPlan, evaluate_windows_with};
 
 /// Arguments of `neurosym-train tune-cv`.
 #[derive(Debug, Args)]
@@ -147,16 +147,15 @@ pub fn run(args: &TuneCvArgs) -> Result<()> {
                 let cv = CvPredictor::new(0.4, cfg.obs_len, pred_len).with_model(spread);
                 let mut per = [Vec::new(), Vec::new()];
                 for (scene, set) in &sets {
-                    let o = evaluate_windows_with(
-                        &cv,
-                        &set.windows,
-                        &cfg,
-                        args.samples as usize,
-                        &protocols,
-                        false,
-                        args.seed,
-                        *scene as u64,
-                    )?;
+                    let plan = EvalPlan {
+                        samples: args.samples as usize,
+                        protocols: protocols.to_vec(),
+                        collisions: false,
+                        modes: None,
+                        seed: args.seed,
+                        stream: *scene as u64,
+                    };
+                    let o = evaluate_windows_with(&cv, &set.windows, &cfg, &plan)?;
                     for (i, s) in o.summaries.iter().enumerate() {
                         per[i].push((scene.name().to_string(), s.ade, s.fde));
                     }
