@@ -9,6 +9,7 @@ mod data;
 mod deadline;
 mod errors;
 mod metrics;
+mod modes;
 mod overload;
 mod predict;
 mod qtc;

@@ -12,6 +12,7 @@
 //! - [`metrics`]: ADE/FDE, best-of-K under the `scene` and `agent` protocols, DE-STD and FDE-STD.
 //! - [`cluster`]: DA-RNN clusters on JRDB (radius neighbours, static objects, padding, alpha) and windows.
 //! - [`cv`]: the constant-velocity predictor (`cv`), deterministic and sampled.
+//! - [`fans`]: the hand-made fans (`fan`, `speed-fan`): constant velocity with a fixed or fitted spread.
 //! - [`rng`]: a small, seedable, checkpointable random number generator (same stream on every platform).
 //! - [`qtc`]: the Qualitative Trajectory Calculus, its conceptual neighbourhood and the alpha weights.
 //!
@@ -22,6 +23,7 @@ pub mod cluster;
 pub mod cv;
 pub mod dataset;
 pub mod error;
+pub mod fans;
 pub mod metrics;
 pub mod mode_metrics;
 pub mod modes;

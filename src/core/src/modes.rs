@@ -76,12 +76,13 @@ pub struct ModeConfig {
 }
 
 impl Default for ModeConfig {
-    /// K = 6, k-means on the path, the cluster mean.
+    /// K = 6, farthest-point on the endpoints, the cluster mean: the settings chosen on val
+    /// (docs/results.md, "Modes: the settings chosen on val").
     fn default() -> Self {
         Self {
             k: 6,
-            rule: ClusterRule::KMeans,
-            space: ClusterSpace::Path,
+            rule: ClusterRule::FarthestPoint,
+            space: ClusterSpace::Endpoint,
             representative: Representative::Mean,
         }
     }
@@ -348,7 +349,8 @@ mod tests {
         ModeConfig {
             k,
             rule,
-            ..ModeConfig::default()
+            space: ClusterSpace::Path,
+            representative: Representative::Mean,
         }
     }
 

@@ -8,6 +8,7 @@
 //! RNG, so a forecast does not depend on what it was batched with.
 
 use neurosym_core::cv::ConstantVelocity;
+use neurosym_core::fans::Fan;
 use neurosym_core::qtc::QtcConfig;
 use neurosym_core::rng::Rng;
 use neurosym_core::track::Point;
@@ -206,11 +207,21 @@ pub fn check_job(spec: &ModelSpec, job: &PredictJob<'_>) -> Result<()> {
     Ok(())
 }
 
-/// Constant velocity as a [`Predictor`] (the `cv` model and the server's fallback).
+/// Constant velocity as a [`Predictor`]: the `cv` model (the server's fallback, sampled as CV-S)
+/// and the hand-made fans `fan` and `speed-fan` ([`Fan`]).
 #[derive(Debug, Clone)]
 pub struct CvPredictor {
     spec: ModelSpec,
-    model: ConstantVelocity,
+    sampler: CvSampler,
+}
+
+/// How a [`CvPredictor`] draws its samples.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum CvSampler {
+    /// CV-S: random rotations and speed factors.
+    Spread(ConstantVelocity),
+    /// A hand-made fan.
+    Fan(Fan),
 }
 
 impl CvPredictor {
@@ -228,13 +239,20 @@ impl CvPredictor {
                 qtc: None,
                 uses_static_objects: false,
             },
-            model: ConstantVelocity::default(),
+            sampler: CvSampler::Spread(ConstantVelocity::default()),
         }
     }
 
     /// The same predictor with the sample spread of `model` (used when K > 1).
     pub fn with_model(mut self, model: ConstantVelocity) -> Self {
-        self.model = model;
+        self.sampler = CvSampler::Spread(model);
+        self
+    }
+
+    /// The same predictor drawing `fan`'s samples, named after it (`fan`, `speed-fan`).
+    pub fn with_fan(mut self, fan: Fan) -> Self {
+        self.sampler = CvSampler::Fan(fan);
+        self.spec.name = fan.name().into();
         self
     }
 }
@@ -250,14 +268,15 @@ impl Predictor for CvPredictor {
                 check_job(&self.spec, job)?;
                 let (s, o) = (job.scene, job.options);
                 let mut rng = Rng::new(o.seed);
-                let positions = self.model.predict(
-                    &s.positions,
-                    s.obs_len,
-                    s.num_agents,
-                    o.horizon,
-                    o.samples,
-                    &mut rng,
-                );
+                let (obs, p) = (&s.positions, s.num_agents);
+                let positions = match self.sampler {
+                    CvSampler::Spread(cv) => {
+                        cv.predict(obs, s.obs_len, p, o.horizon, o.samples, &mut rng)
+                    }
+                    CvSampler::Fan(fan) => {
+                        fan.predict(obs, s.obs_len, p, o.horizon, o.samples, &mut rng)
+                    }
+                };
                 Ok(Prediction {
                     samples: o.samples,
                     horizon: o.horizon,

@@ -80,7 +80,7 @@ impl Default for ModesConfig {
     fn default() -> Self {
         let reduction = ModeConfig::default();
         Self {
-            draws: 100,
+            draws: 200,
             rule: reduction.rule,
             space: reduction.space,
             representative: reduction.representative,

@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use arc_swap::ArcSwap;
+use neurosym_core::fans::Fan;
 use neurosym_core::qtc::{QtcConfig, QtcError, SceneLabeller};
 use neurosym_nets::predictor::{CvPredictor, Predictor};
 use neurosym_proto::{ModelInfo, ModelList, ModelRef, RejectedModel, keys};
@@ -21,6 +22,10 @@ use crate::config::ServeConfig;
 
 /// Name of the built-in constant-velocity model.
 pub const CV_MODEL: &str = "cv";
+
+/// The built-in models: `cv` (CV-S) and the hand-made fans (`fan`, `speed-fan`), served with
+/// every models folder so planners and `neurosym score` can compare against them.
+pub const BUILT_IN_MODELS: [&str; 3] = [CV_MODEL, "fan", "speed-fan"];
 
 /// One loaded model, ready to serve.
 pub struct ServedModel {
@@ -178,17 +183,23 @@ pub struct ModelRegistry {
 }
 
 impl ModelRegistry {
-    /// A registry serving only `cv` (built from `cfg.cv`).
+    /// A registry serving only the built-in models (`cv` built from `cfg.cv`, and the fans at
+    /// the same step, observation and horizon).
     pub fn new(cfg: &ServeConfig) -> Result<Self, QtcError> {
-        let cv = CvPredictor::new(cfg.cv.time_step, cfg.cv.obs_len, cfg.cv.horizon)
-            .with_model(cfg.cv.spread());
-        let cv = Arc::new(ServedModel::new(
-            Arc::new(cv),
-            None,
-            serde_json::Value::Null,
-        )?);
+        let base = CvPredictor::new(cfg.cv.time_step, cfg.cv.obs_len, cfg.cv.horizon);
+        let built_in = [
+            base.clone().with_model(cfg.cv.spread()),
+            base.clone().with_fan(Fan::Fixed),
+            base.with_fan(Fan::Speed),
+        ];
+        let mut models = BTreeMap::new();
+        for predictor in built_in {
+            let name = predictor.spec().name.clone();
+            let served = ServedModel::new(Arc::new(predictor), None, serde_json::Value::Null)?;
+            models.insert(name, Arc::new(served));
+        }
         let catalog = Catalog {
-            models: BTreeMap::from([(CV_MODEL.to_string(), cv)]),
+            models,
             default_model: cfg.default_model.clone(),
             rejected: BTreeMap::new(),
         };
@@ -209,10 +220,8 @@ impl ModelRegistry {
                 "`{name}` is not a valid model name (one key chunk without / * $ ? #)"
             ));
         }
-        if name == CV_MODEL {
-            return Some(format!(
-                "`{CV_MODEL}` is the built-in constant-velocity model; rename the file"
-            ));
+        if BUILT_IN_MODELS.contains(&name) {
+            return Some(format!("`{name}` is a built-in model; rename the file"));
         }
         let default_model = &self.catalog.load().default_model;
         if name == keys::DEFAULT_MODEL && default_model != keys::DEFAULT_MODEL {
@@ -244,9 +253,9 @@ impl ModelRegistry {
         });
     }
 
-    /// Stops serving `name` (never `cv`).
+    /// Stops serving `name` (never a built-in model).
     pub fn remove(&self, name: &str) {
-        if name != CV_MODEL {
+        if !BUILT_IN_MODELS.contains(&name) {
             self.update(|c| {
                 c.models.remove(name);
             });

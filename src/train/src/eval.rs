@@ -12,10 +12,11 @@ use std::sync::Arc;
 
 use neurosym_core::cafe_windows::cafe_windows;
 use neurosym_core::cv::ConstantVelocity;
+use neurosym_core::dataset::{EthUcyScene, Split, data_root};
+use neurosym_core::fans::Fan;
+use neurosym_core::metrics::{COLLISION_DISTANCE, CollisionSummary, MetricSummary, Protocol};
 use neurosym_core::mode_metrics::ModeSummary;
 use neurosym_core::modes::{ClusterRule, ClusterSpace, ModeConfig, Representative};
-use neurosym_core::dataset::{EthUcyScene, Split, data_root};
-use neurosym_core::metrics::{COLLISION_DISTANCE, CollisionSummary, MetricSummary, Protocol};
 use neurosym_core::window::{SceneWindow, WindowConfig, WindowSet};
 use neurosym_nets::loader::load_predictor;
 use neurosym_nets::predictor::{CvPredictor, Predictor};
@@ -28,8 +29,9 @@ use serde::Serialize;
 #[derive(Debug, Args)]
 pub struct EvalArgs {
     /// Model: `cv` (constant velocity; deterministic with --samples 1, sampled "CV-S" with more,
-    /// spread by --cv-angle-std and --cv-speed-std) or the path of a model file (`.safetensors`: a
-    /// NeuroSyM model file or a released SGAN checkpoint).
+    /// spread by --cv-angle-std and --cv-speed-std), `fan` or `speed-fan` (the hand-made fans,
+    /// `neurosym_core::fans`) or the path of a model file (`.safetensors`: a NeuroSyM model file or
+    /// a released SGAN checkpoint).
     #[arg(long, default_value = "cv")]
     pub model: String,
     /// CV-S: σ of the heading rotation per agent and sample, degrees. Default: the value tuned on
@@ -70,7 +72,7 @@ pub struct EvalArgs {
     #[arg(long, value_delimiter = ',')]
     modes: Vec<usize>,
     /// Joint draws M per window that the modes are reduced from (at least the largest K).
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = 200)]
     draws: usize,
     /// How each person's draws are grouped into modes.
     #[arg(long, value_enum, default_value_t = ModeConfig::default().rule)]
@@ -190,6 +192,9 @@ pub(crate) fn load_model(
 ) -> Result<Arc<dyn Predictor>> {
     if spec == "cv" {
         return Ok(Arc::new(CvPredictor::new(0.4, 8, pred_len).with_model(cv)));
+    }
+    if let Ok(fan) = spec.parse::<Fan>() {
+        return Ok(Arc::new(CvPredictor::new(0.4, 8, pred_len).with_fan(fan)));
     }
     let path = Path::new(spec);
     load_predictor(path).with_context(|| format!("loading model file {}", path.display()))
@@ -464,7 +469,8 @@ fn average_modes(modes: &BTreeMap<String, Vec<ModeSummary>>) -> Vec<ModeSummary>
         .iter()
         .enumerate()
         .map(|(i, s)| {
-            let mean = |f: fn(&ModeSummary) -> f64| modes.values().map(|v| f(&v[i])).sum::<f64>() / n;
+            let mean =
+                |f: fn(&ModeSummary) -> f64| modes.values().map(|v| f(&v[i])).sum::<f64>() / n;
             ModeSummary {
                 k: s.k,
                 n_agents: modes.values().map(|v| v[i].n_agents).sum(),
@@ -487,7 +493,10 @@ fn write_modes_table(out: &mut impl Write, r: &ModesReport, order: &[String]) ->
         "\nPer-person modes from {} draws ({}, {}, {}):\n",
         plan.draws, plan.rule, plan.space, plan.representative
     )?;
-    writeln!(out, "| scene | K | minADE | minFDE | MR % | brier-minFDE | agents |")?;
+    writeln!(
+        out,
+        "| scene | K | minADE | minFDE | MR % | brier-minFDE | agents |"
+    )?;
     writeln!(out, "|---|---|---|---|---|---|---|")?;
     let rows = order
         .iter()

@@ -6,9 +6,9 @@ use neurosym_core::metrics::{
     COLLISION_DISTANCE, CollisionRate, CollisionSummary, Evaluation, MetricSummary, Protocol,
     collision_fractions, window_errors,
 };
+use neurosym_core::mode_metrics::ModeSummary;
 use neurosym_core::rng::Rng;
 use neurosym_core::window::{SceneWindow, WindowConfig};
-use neurosym_core::mode_metrics::ModeSummary;
 use neurosym_nets::predictor::{PredictJob, PredictOptions, Prediction, Predictor, PreparedScene};
 
 use crate::mode_scoring::{ModeScorer, ModesPlan};

@@ -34,7 +34,13 @@ impl ModeScorer {
 
     /// Scores one window: `draws` as the model returned them (`(m * pred_len + t) * p + agent`,
     /// M = the plan's draws), `truth` its recorded future (`t * p + agent`).
-    pub fn add(&mut self, draws: &[Point], truth: &[Point], pred_len: usize, p: usize) -> Result<()> {
+    pub fn add(
+        &mut self,
+        draws: &[Point],
+        truth: &[Point],
+        pred_len: usize,
+        p: usize,
+    ) -> Result<()> {
         for (k, sum) in self.plan.ks.iter().zip(&mut self.sums) {
             let reduction = ModeConfig {
                 k: *k,
@@ -84,7 +90,10 @@ mod tests {
             assert_eq!(s.n_agents, 2);
             assert!((s.min_fde - 1.5).abs() < 1e-12, "{s:?}");
             assert!((s.miss_rate - 0.5).abs() < 1e-12);
-            assert!((s.brier_min_fde - 1.5).abs() < 1e-12, "one mode of confidence 1 each");
+            assert!(
+                (s.brier_min_fde - 1.5).abs() < 1e-12,
+                "one mode of confidence 1 each"
+            );
         }
         Ok(())
     }

@@ -14,6 +14,7 @@
 mod app;
 pub mod cnd;
 pub mod control;
+pub mod forecast_flags;
 pub mod label;
 pub mod online;
 pub mod predict;

@@ -7,7 +7,9 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use clap::Args;
-use neurosym_proto::{AgentForecast, Codec, DecodeLimits, Forecast, Horizon, Point2, Snapshot};
+use neurosym_proto::{AgentForecast, Codec, DecodeLimits, Forecast, Point2, Snapshot};
+
+use super::forecast_flags::ForecastFlags;
 
 use super::online::{CodecArg, ConnectArgs, OutputFormat};
 
@@ -26,15 +28,9 @@ pub struct PredictArgs {
     /// Model to ask: a name, an alias, or `default`.
     #[arg(long, default_value = "default")]
     pub model: String,
-    /// Samples K per agent (overrides the scene's `options.samples`).
-    #[arg(long)]
-    pub samples: Option<u32>,
-    /// Horizon in model steps (overrides the scene's `options.horizon`).
-    #[arg(long)]
-    pub horizon: Option<u32>,
-    /// Sampler seed (overrides the scene's `options.seed`).
-    #[arg(long)]
-    pub seed: Option<u64>,
+    /// Forecast options (each overrides the scene's own).
+    #[command(flatten)]
+    pub forecast: ForecastFlags,
     /// Request codec; the reply comes back in the same one.
     #[arg(long, value_enum, default_value_t = CodecArg::Bincode)]
     pub codec: CodecArg,
@@ -49,15 +45,7 @@ pub struct PredictArgs {
 impl PredictArgs {
     /// Applies the option flags to `snapshot`.
     pub fn apply(&self, snapshot: &mut Snapshot) {
-        if let Some(k) = self.samples {
-            snapshot.options.samples = Some(k);
-        }
-        if let Some(h) = self.horizon {
-            snapshot.options.horizon = Some(Horizon::Steps(h));
-        }
-        if let Some(seed) = self.seed {
-            snapshot.options.seed = Some(seed);
-        }
+        self.forecast.apply(&mut snapshot.options);
     }
 }
 
@@ -173,10 +161,39 @@ pub fn write_table(forecast: &Forecast, mut out: impl Write) -> io::Result<()> {
             None => writeln!(out, "{:<width$}  (no samples)", agent.id)?,
         }
     }
+    write_modes(forecast, width, &mut out)?;
     for w in &forecast.warnings {
         match &w.agent {
             Some(agent) => writeln!(out, "warning {} ({agent}): {}", w.code, w.message)?,
             None => writeln!(out, "warning {}: {}", w.code, w.message)?,
+        }
+    }
+    Ok(())
+}
+
+/// Writes each agent's modes (when the forecast has any): confidence, end point and path.
+fn write_modes(forecast: &Forecast, width: usize, mut out: impl Write) -> io::Result<()> {
+    if forecast.agents.iter().all(|a| a.modes.is_empty()) {
+        return Ok(());
+    }
+    writeln!(
+        out,
+        "{:<width$}  {:>4}  {:>5}  {:>8}  {:>8}  path of the mode",
+        "agent", "mode", "conf", "final x", "final y"
+    )?;
+    for agent in &forecast.agents {
+        for (i, mode) in agent.modes.iter().enumerate() {
+            let end = mode.path.last().copied().unwrap_or_default();
+            writeln!(
+                out,
+                "{:<width$}  {:>4}  {:>5.2}  {:>8.2}  {:>8.2}  {}",
+                agent.id,
+                i + 1,
+                mode.confidence,
+                end[0],
+                end[1],
+                path_text(&mode.path)
+            )?;
         }
     }
     Ok(())

@@ -12,9 +12,11 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, ensure};
 use clap::{Args, ValueEnum};
-use neurosym_core::cafe_windows::cafe_rows;
-use neurosym_core::dataset::{Row, read_eth_ucy};
+use neurosym_core::cafe_windows::{cafe_rows, time_split};
+use neurosym_core::dataset::{Row, Split, read_eth_ucy};
 use neurosym_core::metrics::{Evaluation, MetricSummary, Protocol, window_errors};
+use neurosym_core::mode_metrics::{ModeEvaluation, ModeSummary, mode_errors};
+use neurosym_core::modes::Mode;
 use neurosym_core::rng::Rng;
 use neurosym_core::track::Point;
 use neurosym_core::window::{SceneWindow, WindowConfig, windows_from_rows};
@@ -59,6 +61,17 @@ pub struct ScoreArgs {
     /// Run seed (window `i` is asked with its own seed drawn from it).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Which windows: `all`, or one split in time (`train`, `val`, `test`: sorted by start, the
+    /// first 80 %, the next 10 %, the rest; `neurosym_core::cafe_windows::time_split`).
+    #[arg(long, default_value = "all")]
+    pub split: String,
+    /// Also score per-person modes at these K (comma-separated, e.g. 1,6,10,20): one request
+    /// per K and window, each with `options.modes` = K and the same seed (docs/metrics.md).
+    #[arg(long, value_delimiter = ',')]
+    pub modes: Vec<u32>,
+    /// Joint draws M the server reduces to modes (`options.draws`; default: the server's).
+    #[arg(long)]
+    pub draws: Option<u32>,
     /// Request codec.
     #[arg(long, value_enum, default_value_t = CodecArg::Bincode)]
     pub codec: CodecArg,
@@ -82,6 +95,9 @@ pub struct ModelScore {
     /// ADE/FDE and their spread over agent-windows, metres.
     #[serde(flatten)]
     pub summary: MetricSummary,
+    /// The modes' metrics per K asked (`--modes`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub modes: Vec<ModeSummary>,
 }
 
 /// The windows of `path` for `pred_len` future steps.
@@ -97,12 +113,22 @@ pub fn read_windows(
     Ok(windows_from_rows(&rows, &WindowConfig::sgan(pred_len), 0))
 }
 
+/// The windows of `--split`: all, or one split in time.
+fn select_split(windows: Vec<SceneWindow>, split: &str) -> anyhow::Result<Vec<SceneWindow>> {
+    if split == "all" {
+        return Ok(windows);
+    }
+    let split: Split = split.parse().context("--split (all, train, val, test)")?;
+    Ok(time_split(windows, split))
+}
+
 /// The snapshot that asks for window `index` of a run with `args`.
 fn window_request(args: &ScoreArgs, name: &str, index: usize, w: &SceneWindow) -> Snapshot {
     let mut snapshot = window_snapshot(name, w);
     snapshot.options.samples = Some(args.samples);
     snapshot.options.horizon = Some(Horizon::Steps(args.pred_len as u32));
     snapshot.options.seed = Some(Rng::with_stream(args.seed, index as u64).next_u64());
+    snapshot.options.draws = args.draws;
     snapshot
 }
 
@@ -152,31 +178,81 @@ async fn score_model(
 ) -> anyhow::Result<ModelScore> {
     let obs_len = WindowConfig::sgan(args.pred_len).obs_len;
     let mut evaluation = Evaluation::new(args.protocol, args.pred_len);
+    let mut modes = vec![ModeEvaluation::default(); args.modes.len()];
     let (mut served_as, mut samples) = (String::new(), 0);
     for (i, w) in windows.iter().enumerate() {
-        let snapshot = window_request(args, "score", i, w);
-        let forecast = client
-            .predict(&snapshot, model)
-            .await
-            .with_context(|| format!("window {i} with {model}"))?;
-        let (predicted, k) = reply_samples(&forecast, &snapshot, args.pred_len)?;
         let gt = w.tail(obs_len);
-        evaluation.add(&window_errors(
-            &predicted,
-            gt,
-            k,
-            args.pred_len,
-            w.num_agents(),
-        ));
-        served_as = format!("{} {}", forecast.model.name, forecast.model.version);
-        samples = k;
+        let mut snapshot = window_request(args, "score", i, w);
+        // One request per K (the same seed, so the same draws); the first one's samples are scored.
+        let asks: Vec<Option<u32>> = match args.modes.is_empty() {
+            true => vec![None],
+            false => args.modes.iter().copied().map(Some).collect(),
+        };
+        for (j, k) in asks.into_iter().enumerate() {
+            snapshot.options.modes = k;
+            let forecast = client
+                .predict(&snapshot, model)
+                .await
+                .with_context(|| format!("window {i} with {model}"))?;
+            if j == 0 {
+                let (predicted, k) = reply_samples(&forecast, &snapshot, args.pred_len)?;
+                evaluation.add(&window_errors(
+                    &predicted,
+                    gt,
+                    k,
+                    args.pred_len,
+                    w.num_agents(),
+                ));
+                served_as = format!("{} {}", forecast.model.name, forecast.model.version);
+                samples = k;
+            }
+            if k.is_some() {
+                add_modes(&mut modes[j], &forecast, &snapshot, gt)?;
+            }
+        }
     }
     Ok(ModelScore {
         model: model.to_string(),
         served_as,
         samples,
         summary: evaluation.summary(),
+        modes: args
+            .modes
+            .iter()
+            .zip(&modes)
+            .map(|(k, m)| m.summary(*k as usize))
+            .collect(),
     })
+}
+
+/// Scores the reply's modes of every agent of the window (`truth` time-major, snapshot order).
+fn add_modes(
+    sum: &mut ModeEvaluation,
+    forecast: &Forecast,
+    snapshot: &Snapshot,
+    truth: &[Point],
+) -> anyhow::Result<()> {
+    let p = snapshot.agents.len();
+    for (a, agent) in snapshot.agents.iter().enumerate() {
+        let f = forecast
+            .agents
+            .iter()
+            .find(|f| f.id == agent.id)
+            .with_context(|| format!("the reply has no forecast for agent {}", agent.id))?;
+        let modes: Vec<Mode> = f
+            .modes
+            .iter()
+            .map(|m| Mode {
+                path: m.path.clone(),
+                confidence: m.confidence,
+            })
+            .collect();
+        let gt: Vec<Point> = (0..truth.len() / p).map(|t| truth[t * p + a]).collect();
+        let e = mode_errors(&modes, &gt)
+            .with_context(|| format!("the reply has no modes for agent {}", agent.id))?;
+        sum.add(&e);
+    }
+    Ok(())
 }
 
 /// Writes the scores as a Markdown table.
@@ -206,6 +282,30 @@ fn write_table(
             s.model, s.served_as, s.samples, m.n_windows, m.n_agents, m.ade, m.fde, m.de_std
         )?;
     }
+    if scores.iter().all(|s| s.modes.is_empty()) {
+        return Ok(());
+    }
+    writeln!(out, "\nper-person modes:")?;
+    writeln!(
+        out,
+        "| model | K | minADE | minFDE | MR % | brier-minFDE | agents |"
+    )?;
+    writeln!(out, "|---|---:|---:|---:|---:|---:|---:|")?;
+    for s in scores {
+        for m in &s.modes {
+            writeln!(
+                out,
+                "| {} | {} | {:.3} | {:.3} | {:.1} | {:.3} | {} |",
+                s.model,
+                m.k,
+                m.min_ade,
+                m.min_fde,
+                100.0 * m.miss_rate,
+                m.brier_min_fde,
+                m.n_agents
+            )?;
+        }
+    }
     Ok(())
 }
 
@@ -213,8 +313,13 @@ fn write_table(
 pub async fn run(args: &ScoreArgs, mut out: impl Write) -> anyhow::Result<u8> {
     ensure!(args.pred_len > 0, "--pred-len must be > 0");
     ensure!(args.samples > 0, "--samples must be > 0");
+    ensure!(
+        !args.modes.contains(&0),
+        "--modes must be at least 1 (options.modes = 0 is a bad request)"
+    );
     let windows = read_windows(&args.tracks, args.tracks_format, args.pred_len)
         .with_context(|| format!("reading {}", args.tracks.display()))?;
+    let windows = select_split(windows, &args.split)?;
     ensure!(
         !windows.is_empty(),
         "{} has no window of 2+ agents present for all {} frames",

@@ -11,10 +11,9 @@ use std::time::Duration;
 use anyhow::Context;
 use clap::Args;
 use neurosym_core::dataset::{Row, read_eth_ucy};
-use neurosym_proto::{
-    AgentKind, Horizon, Observation, ObservedAgent, PROTOCOL_VERSION, PredictOptions,
-};
+use neurosym_proto::{AgentKind, Observation, ObservedAgent, PROTOCOL_VERSION, PredictOptions};
 
+use super::forecast_flags::ForecastFlags;
 use super::online::{CodecArg, ConnectArgs, OutputFormat};
 use crate::stream::{StreamEvent, StreamHandle};
 
@@ -30,15 +29,9 @@ pub struct StreamArgs {
     /// Model the stream asks for: a name or `default`.
     #[arg(long, default_value = "default")]
     pub model: String,
-    /// Samples K per agent.
-    #[arg(long)]
-    pub samples: Option<u32>,
-    /// Horizon in model steps.
-    #[arg(long)]
-    pub horizon: Option<u32>,
-    /// Sampler seed (the same for every frame's forecast).
-    #[arg(long)]
-    pub seed: Option<u64>,
+    /// Forecast options (the same for every frame's forecast).
+    #[command(flatten)]
+    pub forecast: ForecastFlags,
     /// Frame ids per second of the file (the Social-GAN files: 25, frames 10 apart = 0.4 s).
     #[arg(long, default_value_t = 25.0)]
     pub fps: f64,
@@ -68,12 +61,7 @@ pub struct StreamArgs {
 impl StreamArgs {
     /// The forecast options every frame carries.
     pub fn options(&self) -> PredictOptions {
-        PredictOptions {
-            horizon: self.horizon.map(Horizon::Steps),
-            samples: self.samples,
-            seed: self.seed,
-            ..PredictOptions::default()
-        }
+        self.forecast.options()
     }
 }
 
