@@ -338,3 +338,32 @@ async fn a_stream_survives_a_server_restart_with_a_clean_history() -> TestResult
     client.close().await?;
     Ok(())
 }
+
+/// One forecast path: a stream's forecast waits in the predict queue and is batched with a
+/// predict query of the same model (one forward for both).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_stream_forecast_and_a_predict_query_share_one_batch() -> TestResult {
+    let dir = tempfile::tempdir()?;
+    let mut cfg = test_config(dir.path());
+    cfg.workers = std::num::NonZeroUsize::MIN;
+    // The worker waits this long for more requests of the batch's model.
+    cfg.max_batch_wait_us = 1_500_000;
+    let server = start_server(cfg).await?;
+    let client = library_client(&server).await?;
+    let stream = client.open_stream("batched").await?;
+    stream
+        .publish(&frame(0, 10.0, &[("a", 0.0), ("b", 3.0)]))
+        .await?;
+    let query = neurosym_e2e::crowd_with("query", 2, 1, Some(1), None);
+    let asked = server
+        .predict("cv", &query, Codec::Json)
+        .await?
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let streamed = next_forecast(&stream).await?;
+    assert_eq!(
+        (asked.timings.batch_size, streamed.timings.batch_size),
+        (2, 2),
+        "one forward for the query and the stream's forecast"
+    );
+    server.stop().await
+}

@@ -29,7 +29,7 @@
 //! - `qtc`: `QtcService`, the labeller as a service (`neurosym/v1/qtc`): its queryable, queue
 //!   and thread.
 //! - `stream`: `StreamService`, the streaming mode (`neurosym/v1/observe/*` in,
-//!   `neurosym/v1/forecast/<stream>` out): inbox, per-stream histories, stream workers.
+//!   `neurosym/v1/forecast/<stream>` out): inbox, per-stream histories; forecasts go through the predict queue.
 //! - `reply`: `Responder`, a zenoh query as a worker request (exactly one reply per query), and
 //!   the one mapping from `ServeError` to an `ErrorReply`.
 //! - `error`: `ServeError`, every failure as a typed variant.
@@ -54,6 +54,7 @@
 
 mod cli;
 mod config;
+mod entry;
 mod error;
 mod forecast;
 mod interaction;

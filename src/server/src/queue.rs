@@ -1,8 +1,18 @@
-//! `BatchQueue`: the bounded queue between the zenoh callbacks and the inference workers, and
-//! the batching rule.
+//! `BatchQueue`: the server's one bounded queue type, and the batching rule. It is the predict
+//! queue between the entry points (zenoh queries, stream frames) and the inference workers, and
+//! the stream inbox between the observation subscriber and the stream thread.
 //!
-//! `try_push` never blocks: a full queue hands the item back so the callback can answer
-//! `overloaded` at once. A worker `pop`s the oldest item, then `take_matching` adds queued items
+//! Three push policies, none of which blocks:
+//! - **reject new** ([`BatchQueue::try_push`]): a full queue hands the item back so the caller can
+//!   answer `overloaded` at once (predict queries);
+//! - **latest per key** ([`BatchQueue::push_replacing`]): an item that matches a waiting one
+//!   (the same stream) takes its place in line and hands the stale one back; otherwise as reject
+//!   new (stream forecasts: a newer frame supersedes a forecast not yet started);
+//! - **drop oldest** ([`BatchQueue::push_dropping_oldest`]): a full queue drops its oldest item
+//!   for the new one and hands it back (the stream inbox: a server that falls behind reads the
+//!   freshest frames).
+//!
+//!  A worker `pop`s the oldest item, then `take_matching` adds queued items
 //! that can share its forward pass (same model), oldest first, up to the batch size; with a
 //! non-zero wait it waits that long for more matching items, otherwise it takes only what is
 //! already there (no added latency when idle). After `close`, pushes fail and workers drain
@@ -27,6 +37,17 @@ pub enum PushError<T> {
     Closed(T),
 }
 
+/// What [`BatchQueue::pop_timeout`] found.
+#[derive(Debug, PartialEq, Eq)]
+pub enum Popped<T> {
+    /// The oldest waiting item.
+    Item(T),
+    /// Nothing arrived within the wait.
+    Empty,
+    /// The queue is closed and drained.
+    Closed,
+}
+
 #[derive(Debug)]
 struct State<T> {
     items: VecDeque<T>,
@@ -44,8 +65,9 @@ pub struct BatchQueue<T> {
 }
 
 impl<T> BatchQueue<T> {
-    /// An open queue holding at most `capacity` items.
+    /// An open queue holding at most `capacity` (at least 1) items.
     pub fn new(capacity: usize) -> Self {
+        let capacity = capacity.max(1);
         Self {
             state: Mutex::new(State {
                 items: VecDeque::with_capacity(capacity),
@@ -92,6 +114,65 @@ impl<T> BatchQueue<T> {
             self.changed.notify_one();
         }
         Ok(())
+    }
+
+    /// Queues `item` in the place of the waiting item for which `same` holds (handing that one
+    /// back as `Ok(Some(stale))`), else at the back as [`BatchQueue::try_push`] does.
+    pub fn push_replacing(
+        &self,
+        item: T,
+        same: impl Fn(&T) -> bool,
+    ) -> Result<Option<T>, PushError<T>> {
+        let mut state = self.lock();
+        if state.closed {
+            return Err(PushError::Closed(item));
+        }
+        if let Some(slot) = state.items.iter_mut().find(|waiting| same(waiting)) {
+            return Ok(Some(std::mem::replace(slot, item)));
+        }
+        drop(state);
+        self.try_push(item).map(|()| None)
+    }
+
+    /// Queues `item`, dropping the oldest waiting item when full. Returns the dropped item, or
+    /// `item` itself once the queue is closed; `None` when nothing was dropped.
+    pub fn push_dropping_oldest(&self, item: T) -> Option<T> {
+        let mut state = self.lock();
+        if state.closed {
+            return Some(item);
+        }
+        let dropped = if state.items.len() >= self.capacity {
+            state.items.pop_front()
+        } else {
+            None
+        };
+        state.items.push_back(item);
+        drop(state);
+        self.changed.notify_one();
+        dropped
+    }
+
+    /// Waits up to `wait` for the oldest item.
+    pub fn pop_timeout(&self, wait: Duration) -> Popped<T> {
+        let deadline = Instant::now() + wait;
+        let mut state = self.lock();
+        loop {
+            if let Some(item) = state.items.pop_front() {
+                return Popped::Item(item);
+            }
+            if state.closed {
+                return Popped::Closed;
+            }
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                return Popped::Empty;
+            }
+            state = self
+                .changed
+                .wait_timeout(state, left)
+                .unwrap_or_else(PoisonError::into_inner)
+                .0;
+        }
     }
 
     /// Refuses further pushes and wakes every waiting worker; queued items stay to be drained.
@@ -166,6 +247,52 @@ mod tests {
     use std::sync::Arc;
 
     use super::*;
+
+    #[test]
+    fn a_full_queue_dropping_the_oldest_keeps_the_newest() {
+        let q = BatchQueue::new(2);
+        assert_eq!(q.push_dropping_oldest(1), None);
+        assert_eq!(q.push_dropping_oldest(2), None);
+        assert_eq!(q.push_dropping_oldest(3), Some(1));
+        assert_eq!(q.push_dropping_oldest(4), Some(2));
+        let wait = Duration::from_millis(1);
+        assert_eq!(q.pop_timeout(wait), Popped::Item(3));
+        assert_eq!(q.pop_timeout(wait), Popped::Item(4));
+        assert_eq!(q.pop_timeout(wait), Popped::Empty);
+        q.close();
+        assert_eq!(q.push_dropping_oldest(5), Some(5), "closed");
+        assert_eq!(q.pop_timeout(wait), Popped::Closed);
+    }
+
+    #[test]
+    fn a_newer_item_of_a_key_replaces_the_waiting_one_in_its_place() {
+        let q = BatchQueue::new(2);
+        let key = |k: &'static str| move |item: &(&str, i32)| item.0 == k;
+        assert!(matches!(q.push_replacing(("a", 1), key("a")), Ok(None)));
+        assert!(matches!(q.push_replacing(("b", 10), key("b")), Ok(None)));
+        assert!(matches!(
+            q.push_replacing(("a", 2), key("a")),
+            Ok(Some(("a", 1)))
+        ));
+        assert!(matches!(
+            q.push_replacing(("c", 5), key("c")),
+            Err(PushError::Full(("c", 5)))
+        ));
+        assert_eq!(
+            (q.pop(), q.pop()),
+            (Some(("a", 2)), Some(("b", 10))),
+            "a kept its place"
+        );
+        assert!(
+            matches!(q.push_replacing(("a", 3), key("a")), Ok(None)),
+            "a taken: queued anew"
+        );
+        q.close();
+        assert!(matches!(
+            q.push_replacing(("a", 4), key("a")),
+            Err(PushError::Closed(_))
+        ));
+    }
 
     #[test]
     fn full_and_closed_queues_hand_items_back() {

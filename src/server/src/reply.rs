@@ -1,7 +1,7 @@
 //! Answering a predict query exactly once: [`Responder`] owns the zenoh `Query` until it has
 //! replied, and [`error_reply`] is the one mapping from [`ServeError`] to a wire `ErrorReply`.
 //!
-//! A `Responder` is the transport side of a queued request: it gives the workers the payload and
+//! A `Responder` is the transport side of a queued request: it gives the workers the snapshot and
 //! takes their answer ([`Request`]), then sends it. One that is dropped without replying (a bug,
 //! or a panic unwinding through a worker) answers `internal` from its `Drop`, so no query is ever
 //! left without a reply. Replying drops the `Query`, which tells zenoh the query is complete.
@@ -13,13 +13,15 @@ use std::borrow::Cow;
 use std::sync::Arc;
 use std::time::Instant;
 
-use neurosym_proto::{Codec, ErrorCode, ErrorReply, Forecast};
+use neurosym_proto::{Codec, ErrorCode, ErrorReply, Forecast, Snapshot};
 use serde::Serialize;
 use tracing::{error, info, warn};
 use zenoh::Wait;
 use zenoh::query::Query;
 
+use crate::config::Limits;
 use crate::error::ServeError;
+use crate::prepare::decode;
 use crate::stats::{ServerStats, micros};
 use crate::worker::Request;
 
@@ -193,17 +195,16 @@ fn log_error(reply: &ErrorReply, model: &str) {
 }
 
 impl Request for Responder {
-    /// The query's payload (empty if it has none). Borrowed when zenoh holds it contiguously.
-    fn payload(&self) -> Cow<'_, [u8]> {
-        self.query
+    /// Decodes the query's payload (empty if it has none; borrowed when zenoh holds it
+    /// contiguously) in the query's codec.
+    fn snapshot(&mut self, limits: &Limits) -> Result<Snapshot, ServeError> {
+        let payload = self
+            .query
             .as_ref()
             .and_then(Query::payload)
             .map(|p| p.to_bytes())
-            .unwrap_or(Cow::Borrowed(&[]))
-    }
-
-    fn codec(&self) -> Codec {
-        self.codec
+            .unwrap_or(Cow::Borrowed(&[]));
+        decode(self.codec, &payload, limits)
     }
 
     fn arrived(&self) -> Instant {

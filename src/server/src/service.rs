@@ -15,7 +15,8 @@
 //! - `neurosym/v1/models` and `neurosym/v1/health`: not `complete`, so every replica answers.
 //! - `neurosym/v1/stats/<zid>`: `complete` (only this replica has it).
 //! - `neurosym/v1/qtc` (`complete`) and the `neurosym/v1/observe/*` subscriber: declared by
-//!   [`QtcService`] and [`StreamService`], which keep their own queues and threads.
+//!   [`QtcService`] (its own thread) and [`StreamService`] (its stream thread keeps the
+//!   histories and queues the forecasts into the predict queue, for the same workers).
 //!
 //! The predict callback runs on a zenoh thread and only does constant-time checks (draining,
 //! payload size, model name, queue room) before queueing; decoding and everything else happens
@@ -37,6 +38,7 @@ use zenoh::Wait;
 use zenoh::query::{Query, Queryable};
 
 use crate::config::ServeConfig;
+use crate::entry::Entry;
 use crate::error::ServeError;
 use crate::metrics::{Live, ModelInfo};
 use crate::qtc::QtcService;
@@ -78,7 +80,7 @@ pub async fn run(
 /// State shared by the queryable callbacks.
 #[derive(Debug)]
 struct Service {
-    ctx: Arc<WorkerContext<Responder>>,
+    ctx: Arc<WorkerContext<Entry>>,
     zid: String,
     draining: AtomicBool,
     /// The QTC labeller (`neurosym/v1/qtc`).
@@ -110,7 +112,7 @@ async fn serve(
     .context("the first scan of the models folder panicked")?;
     let queue = Arc::new(BatchQueue::new(cfg.queue_capacity.get()));
     let qtc = QtcService::start(session, cfg.clone(), registry.clone()).await?;
-    let streams = StreamService::start(session, cfg.clone(), registry.clone()).await?;
+    let streams = StreamService::start(session, cfg.clone(), queue.clone()).await?;
     let ctx = Arc::new(WorkerContext {
         cfg: cfg.clone(),
         queue,
@@ -205,12 +207,13 @@ async fn serve(
         warn!(cause = %e, "withdrawing the liveliness token failed");
     }
     service.draining.store(true, Ordering::SeqCst);
+    // The stream thread queues what it received before the queue closes, so it is served too.
+    service.streams.stop().await;
     ctx.queue.close();
     service.qtc.drain();
     tokio::task::spawn_blocking(move || workers.join())
         .await
         .context("joining the workers panicked")?;
-    service.streams.stop().await;
     service.qtc.stop().await;
     drop(notify_shutdown);
     drop(tasks_done_tx);
@@ -344,17 +347,17 @@ impl Service {
         }
         drop(catalog);
         let job = Job {
-            request: responder,
+            request: Entry::Query(responder),
             model,
         };
         match ctx.queue.try_push(job) {
             Ok(()) => {}
             Err(PushError::Full(job)) => {
-                job.request.send_error(&ServeError::Overloaded {
+                job.request.refuse(ServeError::Overloaded {
                     capacity: ctx.queue.capacity(),
                 });
             }
-            Err(PushError::Closed(job)) => job.request.send_error(&ServeError::ShuttingDown),
+            Err(PushError::Closed(job)) => job.request.refuse(ServeError::ShuttingDown),
         }
     }
 

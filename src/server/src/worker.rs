@@ -11,36 +11,37 @@
 //! one `predict_batch`. If the
 //! batch forward fails, each request is retried alone so one bad scene cannot fail the others.
 //!
-//! The worker knows no transport: a queued [`Job`] carries a [`Request`], which gives the bytes
-//! and takes the answer, a `Result<Forecast, ServeError>` ([`Request::answer`]). For a zenoh query
-//! that is [`Responder`](crate::reply::Responder), which sends it; the tests here use a channel.
+//! The worker knows no transport: a queued [`Job`] carries a [`Request`], which gives the
+//! snapshot and takes the answer, a `Result<Forecast, ServeError>` ([`Request::answer`]). The
+//! server's requests are [`Entry`](crate::entry::Entry): a zenoh query
+//! ([`Responder`](crate::reply::Responder), which decodes its payload here and sends the answer)
+//! or a stream's due forecast (which publishes it); the tests here use a channel.
 //! A panic is caught per batch: the worker lives on, and a `Responder` dropped unanswered by the
 //! unwinding answers `internal` itself.
 
-use std::borrow::Cow;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use neurosym_nets::predictor::{PredictJob, Prediction};
-use neurosym_proto::{Codec, Forecast, Snapshot, Timings};
+use neurosym_proto::{Forecast, Snapshot, Timings};
 use tracing::{debug, error, warn};
 
-use crate::config::ServeConfig;
+use crate::config::{Limits, ServeConfig};
 use crate::error::ServeError;
 use crate::forecast::forecast;
-use crate::prepare::{PreparedRequest, decode, prepare, validate};
+use crate::prepare::{PreparedRequest, prepare, validate};
 use crate::queue::BatchQueue;
 use crate::registry::{ModelRegistry, ServedModel};
 use crate::stats::{ServerStats, micros};
 
-/// A queued predict request as the worker sees it, whatever transport brought it.
+/// A queued forecast request as the worker sees it, whatever entry point brought it (a predict
+/// query, a stream frame).
 pub trait Request: Send + 'static {
-    /// The encoded snapshot.
-    fn payload(&self) -> Cow<'_, [u8]>;
-    /// The codec of the payload (and of the answer).
-    fn codec(&self) -> Codec;
+    /// The snapshot to forecast: decoded from the payload under `limits` (a query), or the one
+    /// the entry point built (a stream). Called once.
+    fn snapshot(&mut self, limits: &Limits) -> Result<Snapshot, ServeError>;
     /// When the request arrived (its queue time is measured from here).
     fn arrived(&self) -> Instant;
     /// Takes the request's one answer; `request_id` is the snapshot's (`""` when it did not
@@ -221,11 +222,12 @@ fn check_deadline(
 fn decode_and_prepare<R: Request>(
     cfg: &ServeConfig,
     model: &ServedModel,
-    request: &R,
+    request: &mut R,
     forward: Duration,
 ) -> Result<(Snapshot, PreparedRequest), (String, ServeError)> {
-    let snapshot =
-        decode(request.codec(), &request.payload(), &cfg.limits).map_err(|e| (String::new(), e))?;
+    let snapshot = request
+        .snapshot(&cfg.limits)
+        .map_err(|e| (String::new(), e))?;
     let checked = check_deadline(&snapshot, request.arrived(), Instant::now(), forward)
         .and_then(|()| validate(&snapshot, &cfg.limits))
         .and_then(|()| prepare(&snapshot, model, cfg));
@@ -245,9 +247,9 @@ fn run_batch<R: Request>(
     expected_forward: Duration,
 ) -> Option<Duration> {
     let mut ready = Vec::with_capacity(batch.len());
-    for Job { request, .. } in batch {
+    for Job { mut request, .. } in batch {
         let queue_us = micros(dequeued.saturating_duration_since(request.arrived()));
-        let prepared = decode_and_prepare(cfg, model, &request, expected_forward);
+        let prepared = decode_and_prepare(cfg, model, &mut request, expected_forward);
         match prepared {
             Ok((snapshot, prepared)) => ready.push(Ready {
                 request,
@@ -333,7 +335,10 @@ mod tests {
     };
     use neurosym_proto::{AgentTrack, ErrorCode, StampedPoint};
 
+    use neurosym_proto::Codec;
+
     use super::*;
+    use crate::prepare::decode;
     use crate::reply::error_code;
 
     type Answer = (String, Result<Forecast, ServeError>);
@@ -346,11 +351,8 @@ mod tests {
     }
 
     impl Request for ChannelRequest {
-        fn payload(&self) -> Cow<'_, [u8]> {
-            Cow::Borrowed(&self.payload)
-        }
-        fn codec(&self) -> Codec {
-            Codec::Json
+        fn snapshot(&mut self, limits: &Limits) -> Result<Snapshot, ServeError> {
+            decode(Codec::Json, &self.payload, limits)
         }
         fn arrived(&self) -> Instant {
             self.arrived

@@ -24,7 +24,6 @@ use zenoh::query::{Query, Queryable};
 
 use crate::config::ServeConfig;
 use crate::error::ServeError;
-use crate::prepare::decode;
 use crate::queue::{BatchQueue, PushError};
 use crate::registry::ModelRegistry;
 use crate::reply::Responder;
@@ -164,9 +163,12 @@ fn work(queue: &BatchQueue<Job>, cfg: &ServeConfig, registry: &ModelRegistry) {
 }
 
 fn serve(job: Job, cfg: &ServeConfig, registry: &ModelRegistry, labellers: &mut Labellers) {
-    let Job { request, params } = job;
+    let Job {
+        mut request,
+        params,
+    } = job;
     let queue_us = micros(Instant::now().saturating_duration_since(request.arrived()));
-    let snapshot = match decode(request.codec(), &request.payload(), &cfg.limits) {
+    let snapshot = match request.snapshot(&cfg.limits) {
         Ok(snapshot) => snapshot,
         Err(e) => return request.answer("", Err(e)),
     };

@@ -37,8 +37,6 @@ pub struct StreamConfig {
     /// Frames received but not yet read; past it, the oldest waiting frame is dropped (and
     /// counted) for the new one, so a slow server reads fresh frames, never an unbounded queue.
     pub inbox_capacity: NonZeroUsize,
-    /// Threads that run stream forecasts (beside the predict workers).
-    pub workers: NonZeroUsize,
 }
 
 impl Default for StreamConfig {
@@ -54,7 +52,6 @@ impl Default for StreamConfig {
             idle_timeout_s: 60.0,
             forecast_interval_s: 0.0,
             inbox_capacity: NonZeroUsize::new(256).expect("256 is not zero"),
-            workers: NonZeroUsize::MIN,
         }
     }
 }

@@ -1,6 +1,7 @@
-//! The stream thread: reads frames from the [`Inbox`] in arrival order, decodes them, adds them
-//! to the [`StreamTable`] (or publishes why not), hands due forecasts to the [`Mailbox`], and
-//! drops idle streams. It owns the table, so histories need no lock.
+//! The stream thread: reads frames from the inbox in arrival order, decodes them, adds them to
+//! the [`StreamTable`] (or publishes why not), puts due forecasts into the predict queue (a newer
+//! forecast of a stream replaces its waiting one), and drops idle streams. It owns the table, so
+//! histories need no lock.
 
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
@@ -9,13 +10,14 @@ use neurosym_proto::{Codec, DecodeLimits, Observation};
 use zenoh::bytes::ZBytes;
 
 use crate::config::ServeConfig;
+use crate::entry::Entry;
 use crate::error::ServeError;
+use crate::queue::{BatchQueue, Popped, PushError};
 use crate::stream::counters::{StreamCounters, add};
-use crate::stream::forecaster::Pending;
-use crate::stream::inbox::{Inbox, Popped};
-use crate::stream::mailbox::Mailbox;
 use crate::stream::outbox::Outbox;
-use crate::stream::table::StreamTable;
+use crate::stream::request::StreamRequest;
+use crate::stream::table::{Due, StreamTable};
+use crate::worker::Job;
 
 /// How often idle streams are looked for.
 const EXPIRY_TICK: Duration = Duration::from_millis(500);
@@ -39,9 +41,9 @@ pub struct Ingest<'a> {
     /// The service configuration.
     pub cfg: &'a ServeConfig,
     /// Frames in.
-    pub inbox: &'a Inbox<RawFrame>,
-    /// Forecasts out.
-    pub mailbox: &'a Mailbox<Pending>,
+    pub inbox: &'a BatchQueue<RawFrame>,
+    /// Forecasts out: the predict queue.
+    pub queue: &'a BatchQueue<Job<Entry>>,
     /// Errors out.
     pub outbox: &'a Outbox,
     /// Counters.
@@ -49,7 +51,7 @@ pub struct Ingest<'a> {
 }
 
 impl Ingest<'_> {
-    /// Reads frames until the inbox is closed and drained, then closes the mailbox.
+    /// Reads frames until the inbox is closed and drained.
     pub fn run(&self) {
         let mut table = StreamTable::new(self.cfg.stream, self.cfg.limits);
         let mut last_expiry = Instant::now();
@@ -68,7 +70,6 @@ impl Ingest<'_> {
             }
             self.gauges(&table);
         }
-        self.mailbox.close();
     }
 
     fn handle(&self, table: &mut StreamTable, raw: RawFrame) {
@@ -89,14 +90,7 @@ impl Ingest<'_> {
                 add(&self.counters.accepted, 1);
                 add(&self.counters.agents_expired, ingested.expired_agents);
                 if let Some(due) = ingested.due {
-                    let pending = Pending {
-                        due,
-                        codec: raw.codec,
-                        arrived: raw.arrived,
-                    };
-                    if self.mailbox.put(&raw.stream, pending).is_some() {
-                        add(&self.counters.forecasts_dropped, 1);
-                    }
+                    self.queue_forecast(raw, due);
                 }
             }
             Err(e) => {
@@ -104,6 +98,31 @@ impl Ingest<'_> {
                 let request_id = format!("{}/{}", raw.stream, frame.seq);
                 self.outbox.error(&raw.stream, raw.codec, &request_id, &e);
             }
+        }
+    }
+
+    /// Queues the forecast `due` of `raw`'s stream in place of the stream's waiting one (counted
+    /// as dropped); a full or closed queue publishes `overloaded` / `shutting_down`.
+    fn queue_forecast(&self, raw: RawFrame, due: Due) {
+        let stream = raw.stream.clone();
+        let model = due.model.clone();
+        let request =
+            StreamRequest::new(raw.stream, due, raw.codec, raw.arrived, self.outbox.clone());
+        let job = Job {
+            request: Entry::Stream(request),
+            model,
+        };
+        match self
+            .queue
+            .push_replacing(job, |waiting| waiting.request.stream() == Some(&stream))
+        {
+            Ok(None) => {}
+            // The stale forecast is superseded: nothing is published for it.
+            Ok(Some(_stale)) => add(&self.counters.forecasts_dropped, 1),
+            Err(PushError::Full(job)) => job.request.refuse(ServeError::Overloaded {
+                capacity: self.queue.capacity(),
+            }),
+            Err(PushError::Closed(job)) => job.request.refuse(ServeError::ShuttingDown),
         }
     }
 

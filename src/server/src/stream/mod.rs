@@ -6,16 +6,17 @@
 //!
 //! # Threads and backpressure
 //!
-//! - The subscriber callback (a zenoh thread) only pushes the raw frame into the [`Inbox`]; when
-//!   the inbox is full the oldest waiting frame is dropped (`frames.dropped`).
+//! - The subscriber callback (a zenoh thread) only pushes the raw frame into the inbox (a
+//!   [`BatchQueue`] dropping its oldest frame when full: `frames.dropped`).
 //! - One stream thread ([`ingest`]) decodes frames in order and owns the [`table`] of
-//!   histories; a due forecast goes to the [`Mailbox`], which holds at most one per stream: a
-//!   newer one replaces a waiting one (`forecasts_dropped`).
-//! - `stream.workers` threads ([`forecaster`]) run the forecasts with predict's own prepare,
-//!   forward and forecast, and publish them.
+//!   histories; a due forecast goes into the **predict queue** as a [`StreamRequest`], where a
+//!   newer forecast of the same stream replaces a waiting one (`forecasts_dropped`), and a full
+//!   queue publishes `overloaded`.
+//! - The inference workers serve it as they serve predict queries (batched with them, the same
+//!   deadline check, errors and counters) and the request publishes the answer ([`request`]).
 //!
-//! Nothing queues without bound: the inbox is bounded, the mailbox holds one entry per stream
-//! and streams are bounded by `stream.max_streams`.
+//! Nothing queues without bound: the inbox and the predict queue are bounded, the predict queue
+//! holds at most one forecast per stream, and streams are bounded by `stream.max_streams`.
 //!
 //! # Restarts
 //!
@@ -29,11 +30,9 @@
 mod config;
 mod counters;
 mod error;
-mod forecaster;
-mod inbox;
 mod ingest;
-mod mailbox;
 mod outbox;
+mod request;
 mod table;
 
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
@@ -47,19 +46,19 @@ use zenoh::pubsub::Subscriber;
 use zenoh::sample::Sample;
 
 pub use config::StreamConfig;
+pub use request::StreamRequest;
 
 use crate::config::ServeConfig;
-use crate::registry::ModelRegistry;
+use crate::entry::Entry;
+use crate::queue::BatchQueue;
+use crate::worker::Job;
 use counters::{StreamCounters, add};
-use forecaster::{Forecaster, Pending};
-use inbox::Inbox;
 use ingest::{Ingest, RawFrame};
-use mailbox::Mailbox;
 use outbox::Outbox;
 
 /// The running streaming mode: its subscriber and threads.
 pub struct StreamService {
-    inbox: Arc<Inbox<RawFrame>>,
+    inbox: Arc<BatchQueue<RawFrame>>,
     counters: Arc<StreamCounters>,
     threads: Mutex<Vec<JoinHandle<()>>>,
     subscriber: Mutex<Option<Subscriber<()>>>,
@@ -74,15 +73,16 @@ impl std::fmt::Debug for StreamService {
 }
 
 impl StreamService {
-    /// Starts the threads and subscribes to `neurosym/v1/observe/*` (nothing when
-    /// `stream.enabled` is off: the counters stay zero).
+    /// Starts the stream thread, which queues due forecasts into the predict `queue`, and
+    /// subscribes to `neurosym/v1/observe/*` (nothing when `stream.enabled` is off: the counters
+    /// stay zero).
     pub async fn start(
         session: &zenoh::Session,
         cfg: Arc<ServeConfig>,
-        registry: Arc<ModelRegistry>,
+        queue: Arc<BatchQueue<Job<Entry>>>,
     ) -> anyhow::Result<Self> {
         let counters = Arc::new(StreamCounters::default());
-        let inbox = Arc::new(Inbox::new(cfg.stream.inbox_capacity.get()));
+        let inbox = Arc::new(BatchQueue::new(cfg.stream.inbox_capacity.get()));
         let service = Self {
             inbox: inbox.clone(),
             counters: counters.clone(),
@@ -92,57 +92,24 @@ impl StreamService {
         if !cfg.stream.enabled {
             return Ok(service);
         }
-        let mailbox = Arc::new(Mailbox::<Pending>::new());
         let outbox = Outbox::new(session.clone(), counters.clone());
-        for i in 0..cfg.stream.workers.get() {
-            let (c, r, m, o) = (
-                cfg.clone(),
-                registry.clone(),
-                mailbox.clone(),
-                outbox.clone(),
-            );
-            let thread = std::thread::Builder::new()
-                .name(format!("neurosym-stream-worker-{i}"))
-                .spawn(move || {
-                    Forecaster {
-                        cfg: &c,
-                        registry: &r,
-                        mailbox: &m,
-                        outbox: &o,
-                    }
-                    .work()
-                });
-            match thread {
-                Ok(thread) => lock(&service.threads).push(thread),
-                Err(e) => {
-                    mailbox.close();
-                    return Err(e).context("cannot start a stream worker");
-                }
-            }
-        }
         let ingest = {
             let (inbox, counters) = (inbox.clone(), counters.clone());
-            let mailbox = mailbox.clone();
             std::thread::Builder::new()
                 .name("neurosym-stream".into())
                 .spawn(move || {
                     Ingest {
                         cfg: &cfg,
                         inbox: &inbox,
-                        mailbox: &mailbox,
+                        queue: &queue,
                         outbox: &outbox,
                         counters: &counters,
                     }
                     .run()
                 })
         };
-        match ingest {
-            Ok(thread) => lock(&service.threads).push(thread),
-            Err(e) => {
-                mailbox.close();
-                return Err(e).context("cannot start the stream thread");
-            }
-        }
+        let thread = ingest.context("cannot start the stream thread")?;
+        lock(&service.threads).push(thread);
         let subscriber = session
             .declare_subscriber(keys::OBSERVE_ANY)
             .callback(move |sample| on_frame(&inbox, &counters, sample))
@@ -157,7 +124,8 @@ impl StreamService {
         self.counters.summary()
     }
 
-    /// Unsubscribes, lets the threads finish what was received, and waits for them.
+    /// Unsubscribes, lets the stream thread queue what was received, and waits for it (call it
+    /// before the predict queue closes, so those forecasts are still served).
     pub async fn stop(&self) {
         let subscriber = lock(&self.subscriber).take();
         if let Some(subscriber) = subscriber
@@ -188,7 +156,7 @@ fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
 }
 
 /// The subscriber callback: count, and queue the raw frame (dropping the oldest when full).
-fn on_frame(inbox: &Inbox<RawFrame>, counters: &StreamCounters, sample: Sample) {
+fn on_frame(inbox: &BatchQueue<RawFrame>, counters: &StreamCounters, sample: Sample) {
     add(&counters.received, 1);
     let Some(stream) = keys::stream_from_observe_key(sample.key_expr().as_str()) else {
         // A key the wildcard matched that is no plain name: there is no stream to answer on.
@@ -208,7 +176,7 @@ fn on_frame(inbox: &Inbox<RawFrame>, counters: &StreamCounters, sample: Sample) 
         codec,
         arrived: Instant::now(),
     };
-    if inbox.push(frame).is_some() {
+    if inbox.push_dropping_oldest(frame).is_some() {
         add(&counters.dropped, 1);
     }
 }
