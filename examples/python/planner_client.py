@@ -52,6 +52,8 @@ def parse_args(argv):
     p.add_argument("--samples", type=int, help="samples K per agent (overrides the scene)")
     p.add_argument("--horizon", type=int, help="horizon in model steps (overrides the scene)")
     p.add_argument("--seed", type=int, help="sampler seed (overrides the scene)")
+    p.add_argument("--modes", type=int, help="per-person modes K: paths with confidences")
+    p.add_argument("--draws", type=int, help="joint draws M the modes are reduced from")
     p.add_argument("--timeout", type=float, default=2.0,
                    help="seconds to wait for a forecast, retries after `overloaded` included")
     p.add_argument("--format", choices=["summary", "json"], default="summary")
@@ -110,6 +112,10 @@ def load_snapshot(args):
         options["horizon"] = {"steps": args.horizon}
     if args.seed is not None:
         options["seed"] = args.seed
+    if args.modes is not None:
+        options["modes"] = args.modes
+    if args.draws is not None:
+        options["draws"] = args.draws
     return snapshot
 
 
@@ -187,6 +193,10 @@ def summary(forecast):
         spread = math.sqrt(sum((p[0] - mx) ** 2 + (p[1] - my) ** 2 for p in finals) / len(finals))
         lines.append(f"  {agent['id']}: {len(finals)} samples, final mean ({mx:.2f}, {my:.2f}), "
                      f"spread {spread:.2f} m")
+        for i, mode in enumerate(agent.get("modes", [])):
+            end = mode["path"][-1]
+            lines.append(f"    mode {i + 1}: confidence {mode['confidence']:.2f}, "
+                         f"ends ({end[0]:.2f}, {end[1]:.2f})")
     for w in forecast.get("warnings", []):
         lines.append(f"  warning {w['code']} ({w.get('agent')}): {w['message']}")
     return "\n".join(lines)

@@ -21,7 +21,8 @@
 //!   [`QtcParams`].
 //! - [`observation`]: [`Observation`], one frame of the streaming mode.
 //! - [`model_info`], [`health`], [`stats`]: the JSON-only control replies;
-//!   [`service_stats`]: the labeller's and the streams' counters inside [`Stats`].
+//!   [`service_stats`]: the labeller's and the streams' counters inside [`Stats`]; [`counts`]:
+//!   the outcome counters and latency quantiles they all use.
 //! - [`codec`]: [`Codec`] (JSON, bincode), encoding strings, [`DecodeError`].
 //! - [`limits`]: [`DecodeLimits`], the memory guards applied while decoding.
 //! - [`keys`]: every key expression, with builders and parsers.
@@ -39,6 +40,7 @@
 //! `untagged`, `flatten`, `skip_serializing_if` or `serde_json::Value`; a test keeps it so.
 
 pub mod codec;
+pub mod counts;
 pub mod error_reply;
 pub mod forecast;
 pub mod health;
@@ -56,6 +58,7 @@ pub mod stats;
 pub mod zenoh_args;
 
 pub use codec::{Codec, DecodeError, ENCODING_BINCODE, ENCODING_JSON, EncodeError};
+pub use counts::{LatencySummary, OutcomeCounts};
 pub use error_reply::{ErrorCode, ErrorReply};
 pub use forecast::{
     AgentForecast, Forecast, Interactions, ModelRef, PairInteraction, PathMode, Point2, Timings,
@@ -71,4 +74,4 @@ pub use service_stats::{FrameCounts, QtcStats, StreamStats};
 pub use snapshot::{
     AgentKind, AgentTrack, Horizon, PredictOptions, Snapshot, StampedPoint, StaticObject,
 };
-pub use stats::{LatencySummary, OutcomeCounts, Stats, StatsWindow};
+pub use stats::{Stats, StatsWindow};

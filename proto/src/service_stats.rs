@@ -4,7 +4,7 @@
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use crate::stats::{LatencySummary, OutcomeCounts};
+use crate::counts::{LatencySummary, OutcomeCounts};
 
 /// `neurosym/v1/qtc` queries answered, by outcome, and their latency.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, JsonSchema)]

@@ -20,13 +20,17 @@ async fn models_health_and_stats_answer_json() -> TestResult {
 
     let list = server.models().await?;
     let names: Vec<&str> = list.models.iter().map(|m| m.name.as_str()).collect();
-    assert_eq!(names, ["cv", "zara1"]);
+    assert_eq!(
+        names,
+        ["cv", "fan", "speed-fan", "zara1"],
+        "the built-in baselines and the file"
+    );
     let cv = &list.models[0];
     assert_eq!(
         (cv.aliases.clone(), cv.file.clone(), cv.manifest.is_null()),
         (vec!["default".to_string()], None, true)
     );
-    let zara = &list.models[1];
+    let zara = &list.models[3];
     assert_eq!(
         (
             zara.architecture.as_str(),
@@ -51,7 +55,7 @@ async fn models_health_and_stats_answer_json() -> TestResult {
     let (bytes, encoding) = reply.map_err(|_| anyhow::anyhow!("models answered an error"))?;
     assert_eq!(encoding, "application/json");
     let again: ModelList = serde_json::from_slice(&bytes)?;
-    assert_eq!(again.models.len(), 2);
+    assert_eq!(again.models.len(), 4);
 
     let health = server.health().await?;
     assert_eq!(
@@ -61,7 +65,7 @@ async fn models_health_and_stats_answer_json() -> TestResult {
             health.models,
             health.workers
         ),
-        (HealthStatus::Ok, server.zid.as_str(), 2, 2)
+        (HealthStatus::Ok, server.zid.as_str(), 4, 2)
     );
     assert_eq!(health.queue_capacity, 256);
 
@@ -103,7 +107,8 @@ async fn probe_answers_for_its_own_replica_and_reports_a_rejected_file() -> Test
     let health = probe(addr).await?;
     assert_eq!(
         (health.status, health.zid.as_str(), health.models),
-        (HealthStatus::Ok, server.zid.as_str(), 1)
+        (HealthStatus::Ok, server.zid.as_str(), 3),
+        "the three built-in models"
     );
 
     install_model(dir.path(), "broken", b"not a model file")?;

@@ -178,7 +178,7 @@ async fn deleted_files_unload_but_default_and_cv_stay() -> TestResult {
     eventually("the models unloaded", || async {
         let list = server.models().await?;
         let names: Vec<String> = list.models.iter().map(|m| m.name.clone()).collect();
-        Ok((names == ["cv"] && list.rejected.is_empty()).then_some(()))
+        Ok((names == ["cv", "fan", "speed-fan"] && list.rejected.is_empty()).then_some(()))
     })
     .await?;
     let f = server

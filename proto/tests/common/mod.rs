@@ -51,6 +51,8 @@ pub fn snapshot() -> Snapshot {
             agents: Some(vec!["ped-1".to_string(), "ped-2".to_string()]),
             include_interactions: true,
             deadline_ms: Some(150),
+            modes: Some(6),
+            draws: Some(200),
         },
     }
 }

@@ -100,16 +100,25 @@ async fn python_client_gets_a_forecast_from_the_server() -> anyhow::Result<()> {
                 .all(|s| s.as_array().map(Vec::len) == Some(12))
         );
     }
-    // The default summary format, and a server error reply as exit code 1.
-    let mut args = vec![script.as_str(), "--scene", "examples/scene-cafe.json"];
+    // The default summary format with modes, and a server error reply as exit code 1.
+    let mut args = vec![
+        script.as_str(),
+        "--scene",
+        "examples/scene-cafe.json",
+        "--modes",
+        "3",
+        "--draws",
+        "40",
+    ];
     args.extend(connect);
     let out = python(&args).await?;
     assert!(out.status.success(), "{}", text(&out.stderr));
+    let summary = text(&out.stdout);
     assert!(
-        text(&out.stdout).contains("customer-leaving: 20 samples"),
-        "{}",
-        text(&out.stdout)
+        summary.contains("customer-leaving: 20 samples"),
+        "{summary}"
     );
+    assert!(summary.contains("    mode 1: confidence "), "{summary}");
     let mut args = vec![script.as_str(), "--model", "nosuch"];
     args.extend(connect);
     let out = python(&args).await?;

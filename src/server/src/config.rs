@@ -13,7 +13,8 @@ use neurosym_core::resample::{ResamplePolicy, ShortHistory};
 use neurosym_nets::fast::InferenceBackend;
 use serde::{Deserialize, Serialize};
 
-use crate::stream::StreamConfig;
+use crate::config_error::ConfigError;
+use crate::stream_config::StreamConfig;
 
 /// The service configuration. Every field has a default, so an empty TOML file is valid.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -232,37 +233,6 @@ impl CvConfig {
             speed_std: self.speed_std,
         }
     }
-}
-
-/// A configuration that cannot be used.
-#[derive(Debug, thiserror::Error)]
-pub enum ConfigError {
-    /// The file could not be read.
-    #[error("cannot read {}: {source}", path.display())]
-    Read {
-        /// The file.
-        path: PathBuf,
-        /// The reason.
-        source: std::io::Error,
-    },
-    /// The file is not valid TOML for [`ServeConfig`].
-    #[error("{}: {source}", path.display())]
-    Parse {
-        /// The file.
-        path: PathBuf,
-        /// The reason, with line and column.
-        source: Box<toml::de::Error>,
-    },
-    /// A value is out of its domain.
-    #[error("invalid setting {key} = {value}: {reason}")]
-    Invalid {
-        /// The setting.
-        key: &'static str,
-        /// Its value.
-        value: String,
-        /// What it must be.
-        reason: &'static str,
-    },
 }
 
 impl ServeConfig {

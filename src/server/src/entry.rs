@@ -9,9 +9,10 @@ use neurosym_proto::{Forecast, Snapshot};
 
 use crate::config::Limits;
 use crate::error::ServeError;
+use crate::queue::{BatchQueue, PushError};
 use crate::reply::Responder;
-use crate::stream::StreamRequest;
-use crate::worker::Request;
+use crate::stream::{ForecastSink, StreamRequest, Submitted};
+use crate::worker::{Job, Request};
 
 /// A queued forecast request from any entry point.
 #[derive(Debug)]
@@ -59,6 +60,33 @@ impl Request for Entry {
         match self {
             Entry::Query(r) => r.answer(request_id, result),
             Entry::Stream(r) => r.answer(request_id, result),
+        }
+    }
+}
+
+/// The predict queue takes stream forecasts: latest per stream, and a full or closed queue
+/// publishes `overloaded` / `shutting_down` on the stream's error key.
+impl ForecastSink for BatchQueue<Job<Entry>> {
+    fn submit(&self, request: StreamRequest, model: String) -> Submitted {
+        let stream = request.stream.clone();
+        let job = Job {
+            request: Entry::Stream(request),
+            model,
+        };
+        match self.push_replacing(job, |waiting| waiting.request.stream() == Some(&stream)) {
+            Ok(None) => Submitted::Queued,
+            // The stale forecast is superseded: nothing is published for it.
+            Ok(Some(_stale)) => Submitted::ReplacedStale,
+            Err(PushError::Full(job)) => {
+                job.request.refuse(ServeError::Overloaded {
+                    capacity: self.capacity(),
+                });
+                Submitted::Refused
+            }
+            Err(PushError::Closed(job)) => {
+                job.request.refuse(ServeError::ShuttingDown);
+                Submitted::Refused
+            }
         }
     }
 }

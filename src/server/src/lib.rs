@@ -54,6 +54,7 @@
 
 mod cli;
 mod config;
+mod config_error;
 mod entry;
 mod error;
 mod forecast;
@@ -67,22 +68,25 @@ mod probe;
 mod qtc;
 mod queue;
 mod registry;
+mod reload_result;
 mod reply;
 mod serve_args;
 mod service;
 mod shutdown;
 mod stats;
 mod stream;
+mod stream_config;
 mod watcher;
 mod window;
 mod worker;
 
 pub use cli::main;
-pub use config::{ConfigError, CvConfig, Limits, ResampleConfig, ServeConfig};
+pub use config::{CvConfig, Limits, ModesConfig, ResampleConfig, ServeConfig};
+pub use config_error::ConfigError;
 pub use logging::{LogFormat, init_logging};
 pub use neurosym_proto::zenoh_args::{ZenohArgs, ZenohConfigError, ZenohMode};
 pub use probe::probe;
 pub use serve_args::ServeArgs;
 pub use service::run;
 pub use shutdown::shutdown_signal;
-pub use stream::StreamConfig;
+pub use stream_config::StreamConfig;

@@ -53,6 +53,18 @@ pub fn error_reply(err: &ServeError, request_id: &str) -> ErrorReply {
     ErrorReply::new(request_id, error_code(err), err.to_string())
 }
 
+/// The codec of a request: its encoding, else a look at the first payload byte.
+pub fn request_codec(query: &Query) -> Codec {
+    let encoding = query.encoding().map(|e| e.to_string()).unwrap_or_default();
+    let first = query.payload().and_then(|p| {
+        p.slices()
+            .flat_map(|s| s.iter())
+            .copied()
+            .find(|b| !matches!(b, b' ' | b'\t' | b'\n' | b'\r'))
+    });
+    Codec::detect(&encoding, first.as_slice())
+}
+
 /// The one answer a predict query will get. See the module docs.
 pub struct Responder {
     query: Option<Query>,

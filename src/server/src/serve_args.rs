@@ -10,7 +10,8 @@ use std::path::PathBuf;
 use neurosym_core::resample::ShortHistory;
 use neurosym_nets::fast::InferenceBackend;
 
-use crate::config::{ConfigError, ServeConfig};
+use crate::config::ServeConfig;
+use crate::config_error::ConfigError;
 
 /// Command-line flags (and `NEUROSYM_*` variables) that override the TOML file.
 ///

@@ -44,7 +44,7 @@ use crate::metrics::{Live, ModelInfo};
 use crate::qtc::QtcService;
 use crate::queue::{BatchQueue, PushError};
 use crate::registry::ModelRegistry;
-use crate::reply::Responder;
+use crate::reply::{Responder, request_codec};
 use crate::shutdown::Shutdown;
 use crate::stats::ServerStats;
 use crate::stream::StreamService;
@@ -297,18 +297,6 @@ async fn declare(session: &zenoh::Session, service: &Arc<Service>) -> anyhow::Re
         .await
         .map_err(|e| err(&alive, e))?;
     Ok(Declared { queryables, token })
-}
-
-/// The codec of a request: its encoding, else a look at the first payload byte.
-pub(crate) fn request_codec(query: &Query) -> Codec {
-    let encoding = query.encoding().map(|e| e.to_string()).unwrap_or_default();
-    let first = query.payload().and_then(|p| {
-        p.slices()
-            .flat_map(|s| s.iter())
-            .copied()
-            .find(|b| !matches!(b, b' ' | b'\t' | b'\n' | b'\r'))
-    });
-    Codec::detect(&encoding, first.as_slice())
 }
 
 impl Service {

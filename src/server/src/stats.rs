@@ -17,21 +17,11 @@ use serde::Serialize;
 
 use crate::metrics::Metrics;
 use crate::outcome::{OUTCOMES, outcome_counts, outcome_index};
+use crate::reload_result::ReloadResult;
 use crate::window::Window;
 
 /// Highest value a latency histogram tracks, µs (one hour); larger values are clamped.
 const MAX_TRACKED_US: u64 = 3_600_000_000;
-
-/// The outcome of a model-file load, for `neurosym_model_reload_total{result}`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ReloadResult {
-    /// A new or changed file was loaded and now serves.
-    Ok,
-    /// A file was rejected; the previous model of that name (if any) keeps serving.
-    Error,
-    /// A deleted file's model was unloaded.
-    Unloaded,
-}
 
 /// `neurosym_model_reload_total{result}`: model-file events since start.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, serde::Deserialize)]

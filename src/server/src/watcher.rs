@@ -19,8 +19,9 @@ use neurosym_nets::model_file::{MANIFEST_KEY, read_metadata};
 use tracing::{debug, info, warn};
 
 use crate::registry::{ModelRegistry, ServedModel};
+use crate::reload_result::ReloadResult;
 use crate::shutdown::Shutdown;
-use crate::stats::{ReloadResult, ServerStats};
+use crate::stats::ServerStats;
 
 /// Extension of model files.
 const MODEL_EXTENSION: &str = "safetensors";

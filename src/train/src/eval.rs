@@ -6,7 +6,7 @@ use std::io::Write;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
-use clap::{Args, ValueEnum};
+use clap::Args;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -23,6 +23,7 @@ use neurosym_nets::predictor::{CvPredictor, Predictor};
 
 use crate::evaluate::{EvalPlan, evaluate_windows_with};
 use crate::mode_scoring::ModesPlan;
+pub use crate::report_format::Format;
 use serde::Serialize;
 
 /// Arguments of `neurosym-train eval`.
@@ -89,15 +90,6 @@ pub struct EvalArgs {
     /// Data root (holds eth_ucy/ and jrdb/); defaults to $NEUROSYM_DATA or ../shared/datasets.
     #[arg(long, env = "NEUROSYM_DATA")]
     data_root: Option<PathBuf>,
-}
-
-/// Output formats.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Format {
-    /// A Markdown table.
-    Table,
-    /// One JSON object.
-    Json,
 }
 
 /// The JSON report.

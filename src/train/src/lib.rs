@@ -39,6 +39,7 @@ pub mod plot_text;
 mod progress;
 pub mod qtc_args;
 pub mod qtc_stats;
+pub mod report_format;
 pub mod run_args;
 mod run_files;
 pub mod sgan;

@@ -20,9 +20,12 @@ use std::sync::Arc;
 
 use anyhow::{Context, Result, ensure};
 use clap::Args;
+use neurosym_core::cafe_windows::cafe_windows;
 use neurosym_core::cv::ConstantVelocity;
 use neurosym_core::dataset::{EthUcyScene, Split, data_root};
 use neurosym_core::metrics::{Evaluation, MetricSummary, Protocol, window_errors};
+use neurosym_core::mode_metrics::{ModeEvaluation, mode_errors};
+use neurosym_core::modes::{ModeConfig, scene_modes};
 use neurosym_core::track::Point;
 use neurosym_core::window::{SceneWindow, WindowConfig, WindowSet};
 use neurosym_nets::predictor::{PredictJob, PredictOptions, Prediction, Predictor, PreparedScene};
@@ -40,7 +43,7 @@ pub struct PlotArgs {
     /// with the tuned spread when --samples > 1, as `eval --model cv`) or a model file.
     #[arg(long, value_delimiter = ',', required = true)]
     pub models: Vec<String>,
-    /// Test scene (leave-one-out split).
+    /// Test scene (leave-one-out split), or `cafe` (the JRDB café's test windows, split in time).
     #[arg(long)]
     pub dataset: String,
     /// Predicted steps.
@@ -61,6 +64,14 @@ pub struct PlotArgs {
     /// Evaluation seed (as `neurosym-train eval --seed`).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Draw each person's K modes (reduced from --draws draws, the server's default rule)
+    /// instead of the samples: wider and darker lines are likelier, with the confidence at the
+    /// end.
+    #[arg(long)]
+    pub modes: Option<usize>,
+    /// Joint draws M the modes are reduced from.
+    #[arg(long, default_value_t = 200)]
+    pub draws: usize,
     /// Panel size in pixels.
     #[arg(long, default_value_t = 480)]
     pub panel: u32,
@@ -134,14 +145,12 @@ pub fn run(args: &PlotArgs) -> Result<()> {
         "--samples and --windows must be > 0, --panel at least 200 pixels"
     );
     plot_text::register()?;
-    let scene: EthUcyScene = args.dataset.parse().context("--dataset")?;
     let cfg = WindowConfig::sgan(args.pred_len);
     let root = data_root(args.data_root.as_deref());
-    let set = WindowSet::eth_ucy(&root, scene, Split::Test, cfg)
-        .with_context(|| format!("loading the {scene} test split from {}", root.display()))?;
+    let (scene, stream, windows) = test_windows(&args.dataset, &root, &cfg)?;
     let columns = load_columns(&args.models, args.pred_len)?;
     let picked = pick_windows(
-        &set.windows,
+        &windows,
         cfg.obs_len,
         args.min_agents,
         args.max_agents,
@@ -160,22 +169,17 @@ pub fn run(args: &PlotArgs) -> Result<()> {
             columns
                 .iter()
                 .map(|c| {
-                    let seed = window_seed(args.seed, scene as u64, i);
-                    predict_window(
-                        c.predictor.as_ref(),
-                        &set.windows[i],
-                        &cfg,
-                        args.samples,
-                        seed,
-                    )
+                    let seed = window_seed(args.seed, stream, i);
+                    let draws = args.modes.map_or(args.samples, |k| args.draws.max(k));
+                    predict_window(c.predictor.as_ref(), &windows[i], &cfg, draws, seed)
                 })
                 .collect::<Result<Vec<_>>>()
         })
         .collect::<Result<Vec<_>>>()?;
     draw(
         args,
-        scene,
-        &set.windows,
+        &scene,
+        &windows,
         &cfg,
         &picked,
         &columns,
@@ -189,6 +193,21 @@ pub fn run(args: &PlotArgs) -> Result<()> {
         args.models.join(", ")
     );
     Ok(())
+}
+
+/// The test windows of `--dataset` (a scene, or `cafe`): its name, seed stream and windows.
+fn test_windows(
+    dataset: &str,
+    root: &Path,
+    cfg: &WindowConfig,
+) -> Result<(String, u64, Vec<SceneWindow>)> {
+    if dataset == "cafe" {
+        return Ok(("cafe".into(), 100, cafe_windows(root, Split::Test, cfg, 0)?));
+    }
+    let scene: EthUcyScene = dataset.parse().context("--dataset")?;
+    let set = WindowSet::eth_ucy(root, scene, Split::Test, *cfg)
+        .with_context(|| format!("loading the {scene} test split from {}", root.display()))?;
+    Ok((scene.name().into(), scene as u64, set.windows))
 }
 
 /// Loads the models of `--models`.
@@ -262,7 +281,7 @@ pub fn window_metrics(w: &SceneWindow, pred: &Prediction, cfg: &WindowConfig) ->
 /// Draws the grid of panels into `args.out`.
 fn draw(
     args: &PlotArgs,
-    scene: EthUcyScene,
+    scene: &str,
     windows: &[SceneWindow],
     cfg: &WindowConfig,
     picked: &[usize],
@@ -278,21 +297,32 @@ fn draw(
         let w = &windows[i];
         let viewport = viewport(w, &predictions[r]);
         for (c, pred) in predictions[r].iter().enumerate() {
-            let m = window_metrics(w, pred, cfg);
-            let panel = Panel {
-                window: w,
-                obs_len: cfg.obs_len,
-                prediction: pred,
-                colour: MODEL_COLOURS[c],
-                title: vec![
-                    format!("{}: {scene} test window {i}", columns[c].name),
-                    format!(
+            let head = format!("{}: {scene} test window {i}", columns[c].name);
+            let panel = match args.modes {
+                Some(k) => modes_panel(w, pred, cfg, k, head)?,
+                None => {
+                    let m = window_metrics(w, pred, cfg);
+                    let score = format!(
                         "ADE {:.3} m, FDE {:.3} m (best of {}, scene)",
                         m.ade, m.fde, pred.samples
-                    ),
-                ],
-                samples_label: format!("{} samples (K = {})", columns[c].name, pred.samples),
+                    );
+                    let label = format!("{} samples (K = {})", columns[c].name, pred.samples);
+                    Panel {
+                        window: w,
+                        obs_len: cfg.obs_len,
+                        prediction: pred,
+                        colour: MODEL_COLOURS[c],
+                        title: vec![head, score],
+                        samples_label: label,
+                        viewport,
+                        modes: None,
+                    }
+                }
+            };
+            let panel = Panel {
+                colour: MODEL_COLOURS[c],
                 viewport,
+                ..panel
             };
             draw_panel(&areas[r * cols + c], &panel)?;
         }
@@ -301,6 +331,48 @@ fn draw(
         .present()
         .with_context(|| format!("writing {}", args.out.display()))?;
     Ok(())
+}
+
+/// The panel of window `w` with each person's `k` modes of `pred` and, in its title, their
+/// minADE / minFDE / brier-minFDE on this window.
+fn modes_panel<'a>(
+    w: &'a SceneWindow,
+    pred: &'a Prediction,
+    cfg: &WindowConfig,
+    k: usize,
+    head: String,
+) -> Result<Panel<'a>> {
+    let reduction = ModeConfig {
+        k,
+        ..ModeConfig::default()
+    };
+    let p = w.num_agents();
+    let modes = scene_modes(&pred.positions, cfg.pred_len, p, &reduction)?;
+    let truth = w.tail(cfg.obs_len);
+    let mut ev = ModeEvaluation::default();
+    for (a, m) in modes.iter().enumerate() {
+        let gt: Vec<Point> = (0..cfg.pred_len).map(|t| truth[t * p + a]).collect();
+        if let Some(e) = mode_errors(m, &gt) {
+            ev.add(&e);
+        }
+    }
+    let s = ev.summary(k);
+    Ok(Panel {
+        window: w,
+        obs_len: cfg.obs_len,
+        prediction: pred,
+        colour: MODEL_COLOURS[0],
+        title: vec![
+            head,
+            format!(
+                "minADE {:.2}, minFDE {:.2}, brier-minFDE {:.2} m (K = {k})",
+                s.min_ade, s.min_fde, s.brier_min_fde
+            ),
+        ],
+        samples_label: format!("modes from {} draws (width: confidence)", pred.samples),
+        viewport: ([0.0; 2], [1.0; 2]),
+        modes: Some(modes),
+    })
 }
 
 /// A square region around every point of the window and of the row's predictions, with a margin.
@@ -417,6 +489,8 @@ mod tests {
             samples: 5,
             seed: 0,
             panel: 300,
+            modes: None,
+            draws: 200,
             out: out.clone(),
             data_root: None,
         };

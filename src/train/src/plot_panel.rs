@@ -1,8 +1,9 @@
 //! One panel of `neurosym-train plot`: a two-line title, axes in metres with a grid, the K
-//! samples of one model, the observed tracks and the ground truth, and a legend in the corner
+//! samples (or the per-person modes) of one model, the observed tracks and the ground truth, and a legend in the corner
 //! with the fewest points.
 
 use anyhow::Result;
+use neurosym_core::modes::Mode;
 use neurosym_core::track::Point;
 use neurosym_core::window::SceneWindow;
 use neurosym_nets::predictor::Prediction;
@@ -30,6 +31,9 @@ pub struct Panel<'a> {
     /// Lower-left and upper-right corner of the data to show (metres); widened to the plot's
     /// aspect so that a metre is as long along x as along y.
     pub viewport: (Point, Point),
+    /// Per agent, the modes to draw instead of the samples (line width and opacity grow with
+    /// the confidence); `None` draws the samples.
+    pub modes: Option<Vec<Vec<Mode>>>,
 }
 
 type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
@@ -75,7 +79,10 @@ where
         .bold_line_style(RGBColor(210, 210, 210))
         .light_line_style(RGBColor(240, 240, 240))
         .draw()?;
-    draw_samples(&mut chart, panel)?;
+    match &panel.modes {
+        Some(modes) => draw_modes(&mut chart, panel, modes)?,
+        None => draw_samples(&mut chart, panel)?,
+    }
     draw_tracks(&mut chart, panel)?;
     chart
         .configure_series_labels()
@@ -107,6 +114,47 @@ where
                 series
                     .label(panel.samples_label.clone())
                     .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], legend));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Every agent's modes from its last observed position: width 1 + 5p pixels and opacity
+/// 0.25 + 0.75p for confidence p, the confidence written at the end of modes of p ≥ 0.1.
+fn draw_modes<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    panel: &Panel,
+    modes: &[Vec<Mode>],
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let w = panel.window;
+    for (a, agent_modes) in modes.iter().enumerate() {
+        let start = w.pos(panel.obs_len - 1, a);
+        for (i, mode) in agent_modes.iter().enumerate() {
+            let p = mode.confidence;
+            let style = panel
+                .colour
+                .mix(0.25 + 0.75 * p)
+                .stroke_width(1 + (5.0 * p).round() as u32);
+            let line = std::iter::once(start)
+                .chain(mode.path.iter().copied())
+                .map(|q| (q[0], q[1]));
+            let series = chart.draw_series(LineSeries::new(line, style))?;
+            if a == 0 && i == 0 {
+                let legend = panel.colour.stroke_width(2);
+                series
+                    .label(panel.samples_label.clone())
+                    .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], legend));
+            }
+            if let (Some(end), true) = (mode.path.last(), p >= 0.1) {
+                chart.draw_series(std::iter::once(Text::new(
+                    format!("{p:.2}"),
+                    (end[0], end[1]),
+                    (FAMILY, 10).into_font().color(&BLACK),
+                )))?;
             }
         }
     }

@@ -22,8 +22,8 @@ use neurosym_core::metrics::Protocol;
 use neurosym_core::window::{WindowConfig, WindowSet};
 use neurosym_nets::predictor::CvPredictor;
 
-use crate::eval::Format;
 use crate::evaluate::{EvalPlan, evaluate_windows_with};
+use crate::report_format::Format;
 
 /// Arguments of `neurosym-train tune-cv`.
 #[derive(Debug, Args)]

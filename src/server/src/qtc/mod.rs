@@ -27,7 +27,7 @@ use crate::error::ServeError;
 use crate::queue::{BatchQueue, PushError};
 use crate::registry::ModelRegistry;
 use crate::reply::Responder;
-use crate::service::request_codec;
+use crate::reply::request_codec;
 use crate::stats::{ServerStats, micros};
 use crate::worker::Request;
 use label::{Labellers, label};

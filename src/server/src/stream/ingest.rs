@@ -10,14 +10,13 @@ use neurosym_proto::{Codec, DecodeLimits, Observation};
 use zenoh::bytes::ZBytes;
 
 use crate::config::ServeConfig;
-use crate::entry::Entry;
 use crate::error::ServeError;
-use crate::queue::{BatchQueue, Popped, PushError};
+use crate::queue::{BatchQueue, Popped};
 use crate::stream::counters::{StreamCounters, add};
 use crate::stream::outbox::Outbox;
 use crate::stream::request::StreamRequest;
+use crate::stream::sink::{ForecastSink, Submitted};
 use crate::stream::table::{Due, StreamTable};
-use crate::worker::Job;
 
 /// How often idle streams are looked for.
 const EXPIRY_TICK: Duration = Duration::from_millis(500);
@@ -43,7 +42,7 @@ pub struct Ingest<'a> {
     /// Frames in.
     pub inbox: &'a BatchQueue<RawFrame>,
     /// Forecasts out: the predict queue.
-    pub queue: &'a BatchQueue<Job<Entry>>,
+    pub sink: &'a dyn ForecastSink,
     /// Errors out.
     pub outbox: &'a Outbox,
     /// Counters.
@@ -101,28 +100,14 @@ impl Ingest<'_> {
         }
     }
 
-    /// Queues the forecast `due` of `raw`'s stream in place of the stream's waiting one (counted
-    /// as dropped); a full or closed queue publishes `overloaded` / `shutting_down`.
+    /// Hands the forecast `due` of `raw`'s stream to the predict queue, in place of the
+    /// stream's waiting one (counted as dropped); a refused one was published as an error.
     fn queue_forecast(&self, raw: RawFrame, due: Due) {
-        let stream = raw.stream.clone();
         let model = due.model.clone();
         let request =
             StreamRequest::new(raw.stream, due, raw.codec, raw.arrived, self.outbox.clone());
-        let job = Job {
-            request: Entry::Stream(request),
-            model,
-        };
-        match self
-            .queue
-            .push_replacing(job, |waiting| waiting.request.stream() == Some(&stream))
-        {
-            Ok(None) => {}
-            // The stale forecast is superseded: nothing is published for it.
-            Ok(Some(_stale)) => add(&self.counters.forecasts_dropped, 1),
-            Err(PushError::Full(job)) => job.request.refuse(ServeError::Overloaded {
-                capacity: self.queue.capacity(),
-            }),
-            Err(PushError::Closed(job)) => job.request.refuse(ServeError::ShuttingDown),
+        if self.sink.submit(request, model) == Submitted::ReplacedStale {
+            add(&self.counters.forecasts_dropped, 1);
         }
     }
 

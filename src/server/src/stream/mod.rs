@@ -27,12 +27,12 @@
 //! [`Observation`]: neurosym_proto::Observation
 //! [`Forecast`]: neurosym_proto::Forecast
 
-mod config;
 mod counters;
 mod error;
 mod ingest;
 mod outbox;
 mod request;
+mod sink;
 mod table;
 
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
@@ -45,13 +45,11 @@ use tracing::{error, warn};
 use zenoh::pubsub::Subscriber;
 use zenoh::sample::Sample;
 
-pub use config::StreamConfig;
 pub use request::StreamRequest;
+pub use sink::{ForecastSink, Submitted};
 
 use crate::config::ServeConfig;
-use crate::entry::Entry;
 use crate::queue::BatchQueue;
-use crate::worker::Job;
 use counters::{StreamCounters, add};
 use ingest::{Ingest, RawFrame};
 use outbox::Outbox;
@@ -73,13 +71,13 @@ impl std::fmt::Debug for StreamService {
 }
 
 impl StreamService {
-    /// Starts the stream thread, which queues due forecasts into the predict `queue`, and
+    /// Starts the stream thread, which hands due forecasts to `sink` (the predict queue), and
     /// subscribes to `neurosym/v1/observe/*` (nothing when `stream.enabled` is off: the counters
     /// stay zero).
     pub async fn start(
         session: &zenoh::Session,
         cfg: Arc<ServeConfig>,
-        queue: Arc<BatchQueue<Job<Entry>>>,
+        sink: Arc<dyn ForecastSink>,
     ) -> anyhow::Result<Self> {
         let counters = Arc::new(StreamCounters::default());
         let inbox = Arc::new(BatchQueue::new(cfg.stream.inbox_capacity.get()));
@@ -101,7 +99,7 @@ impl StreamService {
                     Ingest {
                         cfg: &cfg,
                         inbox: &inbox,
-                        queue: &queue,
+                        sink: sink.as_ref(),
                         outbox: &outbox,
                         counters: &counters,
                     }

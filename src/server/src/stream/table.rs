@@ -14,8 +14,8 @@ use neurosym_proto::{AgentKind, AgentTrack, Observation, Snapshot, StampedPoint,
 
 use crate::config::Limits;
 use crate::prepare::validate;
-use crate::stream::StreamConfig;
 use crate::stream::error::StreamError;
+use crate::stream_config::StreamConfig;
 
 /// Estimated bytes of a stream's own state beside its agents (and its name).
 const STREAM_BYTES: usize = 256;

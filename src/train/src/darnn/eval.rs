@@ -19,7 +19,7 @@ use neurosym_nets::predictor::Architecture;
 use serde::Serialize;
 
 use super::{DarnnMetrics, cv_predictions, load_cafe, metrics};
-use crate::eval::Format;
+use crate::report_format::Format;
 
 #[derive(Debug, Serialize)]
 struct Report {

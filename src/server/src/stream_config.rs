@@ -4,7 +4,7 @@ use std::num::NonZeroUsize;
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::ConfigError;
+use crate::config_error::ConfigError;
 
 /// Settings of the streaming mode (`neurosym/v1/observe/<stream>` in,
 /// `neurosym/v1/forecast/<stream>` out). Every field has a default.

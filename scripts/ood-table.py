@@ -1,0 +1,105 @@
+#!/usr/bin/env python3
+"""Issue 26's held-out ETH/UCY table: every model and baseline on the five leave-one-out test
+scenes through `neurosym-train eval`, the joint samples under the scene protocol (best of 20) and
+per-person modes at K = 1, 6, 10, 20 reduced from M = 200 draws by the server's rule
+(farthest-point on the endpoints, cluster mean), with MR and brier-minFDE. Plain mean over the five
+scenes, then the mean over training seeds. Writes one JSON line per (row, scene) to
+runs/ood/table-test-<pred>.jsonl and prints Markdown. Nothing here chooses anything: the choices
+were made on val (scripts/ood-select.py).
+
+Usage: scripts/ood-table.py PRED [--append]
+"""
+import argparse, json, os, subprocess, statistics
+
+p = argparse.ArgumentParser()
+p.add_argument("pred", type=int)
+p.add_argument("--bin", default="target/release/neurosym-train")
+p.add_argument("--append", action="store_true", help="keep the JSONL; evaluate only missing rows")
+p.add_argument("--table-only", action="store_true")
+a = p.parse_args()
+SCENES = ["eth", "hotel", "univ", "zara1", "zara2"]
+jsonl = f"runs/ood/table-test-{a.pred}.jsonl"
+
+# (row name, model with {scene}/{pred}, samples, extra eval flags)
+rows = [
+    ("CV, K = 1", "cv", 1, []),
+    ("CV-S tuned for the scene protocol", "cv", 20, []),
+    # The agent protocol's tuning (ConstantVelocity::tuned), scored like every row.
+    ("CV-S tuned for the agent protocol", "cv", 20,
+     ["--cv-angle-std", "15", "--cv-speed-std", "0.25"] if a.pred == 12 else
+     ["--cv-angle-std", "12", "--cv-speed-std", "0.175"]),
+    ("fixed fan (`fan`)", "fan", 20, []),
+    ("speed-only CV fan (`speed-fan`)", "speed-fan", 20, []),
+    ("released SGAN-20V-20", "data/sgan-released/sgan-20v-20/{scene}_{pred}.safetensors", 20, []),
+]
+old = "runs/recipe/{scene}_{pred}_recipe_gate0.2_4000_s%d.safetensors" if a.pred == 12 else \
+      "runs/recipe/{scene}_{pred}_recipe_gate0.2_s%d.safetensors"
+for s in range(3):
+    rows.append((f"previous default's recipe (gated, λ = 0), seed {s}", old % s, 20, []))
+for s in range(3):
+    rows.append((f"new recipe (λ = 2, café ×4), seed {s}",
+                 f"runs/ood/{{scene}}_{{pred}}_l2_nogate_c4_s{s}.safetensors", 20, []))
+
+done = {}
+if a.append or a.table_only:
+    if os.path.exists(jsonl):
+        for line in open(jsonl):
+            r = json.loads(line)
+            done[(r["row"], r["scene"])] = r
+else:
+    open(jsonl, "w").close()
+
+if not a.table_only:
+    for name, model, k, extra in rows:
+        for scene in SCENES:
+            path = model.format(scene=scene, pred=a.pred)
+            if (name, scene) in done or (path.endswith(".safetensors") and not os.path.exists(path)):
+                continue
+            cmd = [a.bin, "eval", "--model", path, "--dataset", scene, "--split", "test",
+                   "--pred-len", str(a.pred), "--samples", str(k), "--seed", "0",
+                   "--modes", "1,6,10,20", "--draws", "200", "--format", "json"] + extra
+            out = subprocess.run(cmd, check=True, capture_output=True, text=True,
+                                 env={**os.environ, "RAYON_NUM_THREADS": "1"}).stdout
+            r = json.loads(out)
+            row = {"row": name, "scene": scene, "model": path, "command": " ".join(cmd),
+                   "scene_protocol": r["scenes"][scene],
+                   "modes": r["modes"]["scenes"][scene]}
+            done[(name, scene)] = row
+            with open(jsonl, "a") as f:
+                f.write(json.dumps(row) + "\n")
+
+
+def avg(name):
+    rs = [done.get((name, s)) for s in SCENES]
+    if any(r is None for r in rs):
+        return None
+    out = {"ade": statistics.mean(r["scene_protocol"]["ade"] for r in rs),
+           "fde": statistics.mean(r["scene_protocol"]["fde"] for r in rs)}
+    for i, k in enumerate([1, 6, 10, 20]):
+        for f in ["min_ade", "min_fde", "miss_rate", "brier_min_fde"]:
+            out[f"{f}_{k}"] = statistics.mean(r["modes"][i][f] for r in rs)
+    return out
+
+
+def line(label, v):
+    return (f"| {label} | {v['ade']:.3f} / {v['fde']:.3f} | {v['min_ade_20']:.3f} / {v['min_fde_20']:.3f} | "
+            f"{v['min_ade_6']:.3f} / {v['min_fde_6']:.3f} | {v['brier_min_fde_6']:.3f} | {100 * v['miss_rate_6']:.1f} | "
+            f"{v['min_fde_10']:.3f} / {v['brier_min_fde_10']:.3f} | {v['min_fde_1']:.3f} |")
+
+
+print(f"ETH/UCY leave-one-out test, pred {a.pred}, AVG of the five scenes; modes from 200 draws\n")
+print("| model | scene protocol ADE / FDE (joint, best of 20) | K = 20 minADE / minFDE | K = 6 minADE / minFDE | brier-minFDE_6 | MR_6 % | K = 10 minFDE / brier | K = 1 minFDE |")
+print("|---|---|---|---|---|---|---|---|")
+groups = {}
+for name, *_ in rows:
+    v = avg(name)
+    if v is None:
+        continue
+    base = name.split(", seed")[0]
+    if ", seed" in name:
+        groups.setdefault(base, []).append(v)
+    print(line(name, v))
+for base, vs in groups.items():
+    if len(vs) > 1:
+        mean = {k: statistics.mean(v[k] for v in vs) for k in vs[0]}
+        print(line(f"**{base}, mean of {len(vs)} seeds**", mean))

@@ -1,0 +1,35 @@
+//! `ConfigError`: why a service configuration was refused (unreadable, unparsable, or a value
+//! out of its domain, naming the key).
+
+use std::path::PathBuf;
+
+/// A configuration that cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// The file could not be read.
+    #[error("cannot read {}: {source}", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The reason.
+        source: std::io::Error,
+    },
+    /// The file is not valid TOML for [`ServeConfig`].
+    #[error("{}: {source}", path.display())]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// The reason, with line and column.
+        source: Box<toml::de::Error>,
+    },
+    /// A value is out of its domain.
+    #[error("invalid setting {key} = {value}: {reason}")]
+    Invalid {
+        /// The setting.
+        key: &'static str,
+        /// Its value.
+        value: String,
+        /// What it must be.
+        reason: &'static str,
+    },
+}
