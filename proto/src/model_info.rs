@@ -62,6 +62,10 @@ pub struct ModelInfo {
     /// The model file's JSON manifest, as stored in the file (`null` for built-in models).
     #[serde(default)]
     pub manifest: serde_json::Value,
+    /// What to ask this model for (the manifest's `purpose`; a line for the built-in models),
+    /// `null` when its file says nothing.
+    #[serde(default)]
+    pub purpose: Option<String>,
 }
 
 /// A model file the server refused.

@@ -83,7 +83,7 @@ async fn models_health_and_stats_answer_json() -> TestResult {
     assert_eq!((stats.requests.ok, stats.requests.unknown_model), (3, 1));
     assert!(stats.batches >= 1 && stats.latency_us.count == 3 && stats.inference_us.count >= 1);
     assert!(stats.latency_us.max >= stats.latency_us.p50);
-    assert_eq!(stats.models.len(), 2);
+    assert_eq!(stats.models.len(), 4, "cv, fan, speed-fan, zara1");
     let raw = server.stats_json().await?;
     assert_eq!(raw["model_reloads"]["ok"], 1, "{raw}");
     server.stop().await

@@ -154,6 +154,7 @@ pub fn model_list() -> ModelList {
                     "metrics": {"ade": 0.41, "fde": 0.83},
                     "train": {"datasets": ["eth", "hotel"], "seed": 7}
                 }),
+                purpose: Some("per-person modes (options.modes) and joint samples".to_string()),
             },
             ModelInfo {
                 name: "cv".to_string(),
@@ -166,6 +167,7 @@ pub fn model_list() -> ModelList {
                 time_step: 0.4,
                 aliases: vec![],
                 manifest: serde_json::Value::Null,
+                purpose: Some("baseline: constant velocity (K = 1), CV-S with K > 1".to_string()),
             },
         ],
         vec![RejectedModel {

@@ -58,8 +58,9 @@ impl Fan {
         }
         for s in 0..k {
             for a in 0..p {
-                let last = obs[(obs_len - 1) * p + a];
-                let v = self.step(obs, obs_len, p, a, s, k, rng);
+                let track: Vec<Point> = (0..obs_len).map(|t| obs[t * p + a]).collect();
+                let last = track[obs_len - 1];
+                let v = self.step(&track, s, k, rng);
                 for t in 0..pred_len {
                     let f = (t + 1) as f64;
                     out[(s * pred_len + t) * p + a] = [last[0] + f * v[0], last[1] + f * v[1]];
@@ -69,21 +70,11 @@ impl Fan {
         out
     }
 
-    /// Agent `a`'s displacement per step in sample `s` of `k`.
-    #[allow(clippy::too_many_arguments)]
-    fn step(
-        self,
-        obs: &[Point],
-        obs_len: usize,
-        p: usize,
-        a: usize,
-        s: usize,
-        k: usize,
-        rng: &mut Rng,
-    ) -> Point {
-        let at = |t: usize| obs[t * p + a];
-        let v = if obs_len >= 2 {
-            let (last, prev) = (at(obs_len - 1), at(obs_len - 2));
+    /// The displacement per step in sample `s` of `k` of an agent observed at `track`.
+    fn step(self, track: &[Point], s: usize, k: usize, rng: &mut Rng) -> Point {
+        let n = track.len();
+        let v = if n >= 2 {
+            let (last, prev) = (track[n - 1], track[n - 2]);
             [last[0] - prev[0], last[1] - prev[1]]
         } else {
             return [0.0, 0.0];
@@ -98,11 +89,9 @@ impl Fan {
             }
             Self::Speed if k == 1 => v,
             Self::Speed => {
-                let speeds: Vec<f64> = (1..obs_len)
-                    .map(|t| {
-                        let (q, r) = (at(t), at(t - 1));
-                        (q[0] - r[0]).hypot(q[1] - r[1])
-                    })
+                let speeds: Vec<f64> = track
+                    .windows(2)
+                    .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
                     .collect();
                 let (mean, std) = crate::metrics::mean_std(&speeds);
                 let speed = (mean + std * rng.normal()).max(0.0);

@@ -100,6 +100,10 @@ pub struct Manifest {
     /// `git describe` of the source tree that produced the file, or `unknown`.
     #[serde(default)]
     pub source_revision: String,
+    /// What a planner should ask this model for (e.g. per-person modes, or joint samples), shown
+    /// by `neurosym models`; set by `neurosym-train annotate`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub purpose: Option<String>,
 }
 
 /// Why a model file was refused.
@@ -268,6 +272,7 @@ mod tests {
             metrics: BTreeMap::new(),
             created_at: 1.0,
             source_revision: "test".into(),
+            purpose: None,
         }
     }
 

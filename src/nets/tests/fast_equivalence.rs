@@ -325,6 +325,7 @@ fn random_model_file(
         metrics: Default::default(),
         created_at: 0.0,
         source_revision: "test".into(),
+        purpose: None,
     };
     let path = dir.join(format!("{}-{seed}.safetensors", arch.name()));
     write_model_file(&path, &manifest, &tensors)?;

@@ -67,7 +67,8 @@ pub struct ServeConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ModesConfig {
-    /// Joint draws M a request's modes are reduced from when it does not say (`options.draws`).
+    /// Joint draws M a request's modes are reduced from when it does not say (`options.draws`);
+    /// a value above `limits.max_samples` serves as that limit.
     pub draws: u32,
     /// How each person's draws are grouped.
     pub rule: ClusterRule,
@@ -333,10 +334,10 @@ impl ServeConfig {
             "must be at least 1",
         )?;
         check(
-            (1..=l.max_samples).contains(&self.modes.draws),
+            self.modes.draws >= 1,
             "modes.draws",
             self.modes.draws,
-            "must be between 1 and limits.max_samples",
+            "must be at least 1",
         )?;
         check(
             l.max_horizon_steps >= 1,

@@ -170,7 +170,10 @@ fn draws_and_modes(
     let Some(k) = s.options.modes else {
         return Ok((samples, None));
     };
-    let m = s.options.draws.unwrap_or(cfg.modes.draws);
+    let m = s
+        .options
+        .draws
+        .unwrap_or(cfg.modes.draws.min(cfg.limits.max_samples));
     if m < k {
         return Err(ServeError::BadOption {
             option: "options.draws",

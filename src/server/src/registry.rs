@@ -169,11 +169,26 @@ impl Catalog {
                     time_step: spec.time_step,
                     aliases,
                     manifest: m.manifest.clone(),
+                    purpose: purpose(name, &m.manifest),
                 }
             })
             .collect();
         ModelList::new(models, self.rejected.values().cloned().collect())
     }
+}
+
+/// What a planner should ask model `name` for: the manifest's `purpose`, or the built-in
+/// models' own line.
+fn purpose(name: &str, manifest: &serde_json::Value) -> Option<String> {
+    let built_in = match name {
+        CV_MODEL => Some("baseline: constant velocity (K = 1), CV-S with K > 1"),
+        "fan" => Some("baseline: a fixed 20-sample fan, shared by every agent of a sample"),
+        "speed-fan" => Some("baseline: constant velocity, speeds drawn per agent"),
+        _ => None,
+    };
+    built_in
+        .map(str::to_string)
+        .or_else(|| manifest.get("purpose")?.as_str().map(str::to_string))
 }
 
 /// The served models. See the module docs.

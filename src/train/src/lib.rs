@@ -1,6 +1,7 @@
 //! neurosym-train: the trainer and evaluator behind the `neurosym-train` binary.
 //!
 //! # Layout
+//! - [`annotate`]: `neurosym-train annotate`, a model's `purpose` in its manifest.
 //! - [`train_command`]: `neurosym-train train sgan|darnn`, one subcommand per model family;
 //!   [`legacy_args`] reads the old `train --arch …` spelling.
 //! - [`learner`]: the one training loop (run files, resume, validation, checkpoints, progress,
@@ -22,6 +23,7 @@
 //! - [`plot_text`]: the font the plots ship and their titles.
 //! - [`qtc_stats`]: `neurosym-train qtc-stats`, the QTC state distribution per threshold on ETH/UCY.
 
+pub mod annotate;
 pub mod augment;
 pub mod batch;
 mod checkpoint;

@@ -36,6 +36,8 @@ enum Command {
     TuneNoise(neurosym_train::tune_noise::TuneNoiseArgs),
     /// Write a recipe's leave-one-out test numbers (recipe-table JSON lines) into a model's manifest.
     RecordHeldOut(neurosym_train::held_out::HeldOutArgs),
+    /// Write what a planner should ask a model for into its manifest (`neurosym models` shows it).
+    Annotate(neurosym_train::annotate::AnnotateArgs),
 }
 
 fn main() -> ExitCode {
@@ -59,6 +61,7 @@ fn main() -> ExitCode {
         Command::TuneCv(args) => neurosym_train::tune_cv::run(&args),
         Command::TuneNoise(args) => neurosym_train::tune_noise::run(&args),
         Command::RecordHeldOut(args) => neurosym_train::held_out::run(&args),
+        Command::Annotate(args) => neurosym_train::annotate::run(&args),
         Command::Train(command) => train_command::run(&command).and_then(|outcome| {
             println!("{}", serde_json::to_string_pretty(&outcome)?);
             Ok(())

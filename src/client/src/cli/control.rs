@@ -38,7 +38,8 @@ fn write_json<T: Serialize>(value: &T, mut out: impl Write) -> io::Result<()> {
     writeln!(out)
 }
 
-/// Writes a model list as a table: one line per model, then the rejected files.
+/// Writes a model list as a table: one line per model, then what each is for, then the rejected
+/// files.
 pub fn write_models(list: &ModelList, mut out: impl Write) -> io::Result<()> {
     writeln!(
         out,
@@ -57,6 +58,17 @@ pub fn write_models(list: &ModelList, mut out: impl Write) -> io::Result<()> {
             m.time_step,
             m.aliases.join(", ")
         )?;
+    }
+    let purposes: Vec<_> = list
+        .models
+        .iter()
+        .filter_map(|m| m.purpose.as_ref().map(|p| (&m.name, p)))
+        .collect();
+    if !purposes.is_empty() {
+        writeln!(out, "\nask for:")?;
+        for (name, purpose) in purposes {
+            writeln!(out, "  {name:<22} {purpose}")?;
+        }
     }
     for r in &list.rejected {
         writeln!(out, "rejected {}: {}", r.file, r.reason)?;

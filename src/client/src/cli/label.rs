@@ -9,7 +9,7 @@ use anyhow::Context;
 use clap::{Args, ValueEnum};
 use neurosym_proto::{Q12, QtcCalculus, QtcLabels, QtcParams};
 
-use super::online::{CodecArg, ConnectArgs, OutputFormat};
+use super::online::{OnlineArgs, OutputFormat};
 use super::predict::read_scene;
 
 /// `--calculus` values.
@@ -76,15 +76,9 @@ pub struct LabelArgs {
     /// Only the pairs that involve one of these agents (comma-separated ids).
     #[arg(long, value_delimiter = ',')]
     pub ids: Option<Vec<String>>,
-    /// Request codec; the reply comes back in the same one.
-    #[arg(long, value_enum, default_value_t = CodecArg::Bincode)]
-    pub codec: CodecArg,
-    /// Output format.
-    #[arg(long, value_enum, default_value_t = OutputFormat::Table)]
-    pub format: OutputFormat,
-    /// Connection flags.
+    /// Codec, output format and connection.
     #[command(flatten)]
-    pub connect: ConnectArgs,
+    pub online: OnlineArgs,
 }
 
 impl LabelArgs {
@@ -142,12 +136,12 @@ pub fn write_table(labels: &QtcLabels, mut out: impl Write) -> std::io::Result<(
 /// failures are returned as errors (a server error reply as a `ClientError::Server`).
 pub async fn run(args: &LabelArgs, mut out: impl Write) -> anyhow::Result<u8> {
     let snapshot = read_scene(&args.scene)?;
-    let client = args.connect.connect(args.codec.into(), false).await?;
+    let client = args.online.connect(false).await?;
     let labels = client
         .label(&snapshot, &args.params())
         .await
         .with_context(|| format!("labelling {}", args.scene.display()))?;
-    match args.format {
+    match args.online.format {
         OutputFormat::Table => write_table(&labels, &mut out)?,
         OutputFormat::Json => {
             serde_json::to_writer_pretty(&mut out, &labels)?;

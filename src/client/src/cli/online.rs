@@ -42,6 +42,28 @@ pub enum OutputFormat {
     Json,
 }
 
+/// The flags every forecasting subcommand shares (`predict`, `score`, `label`, `stream`): the
+/// request codec, the output format and the connection.
+#[derive(Debug, Clone, Args)]
+pub struct OnlineArgs {
+    /// Request codec; the reply comes back in the same one.
+    #[arg(long, value_enum, default_value_t = CodecArg::Bincode)]
+    pub codec: CodecArg,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = OutputFormat::Table)]
+    pub format: OutputFormat,
+    /// Connection flags.
+    #[command(flatten)]
+    pub connect: ConnectArgs,
+}
+
+impl OnlineArgs {
+    /// Opens a client in the chosen codec (`discover`: as [`ConnectArgs::connect`]).
+    pub async fn connect(&self, discover: bool) -> anyhow::Result<Client> {
+        self.connect.connect(self.codec.into(), discover).await
+    }
+}
+
 /// Connection flags of the online subcommands.
 #[derive(Debug, Clone, Args)]
 pub struct ConnectArgs {

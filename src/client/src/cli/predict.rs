@@ -11,7 +11,7 @@ use neurosym_proto::{AgentForecast, Codec, DecodeLimits, Forecast, Point2, Snaps
 
 use super::forecast_flags::ForecastFlags;
 
-use super::online::{CodecArg, ConnectArgs, OutputFormat};
+use super::online::{OnlineArgs, OutputFormat};
 
 /// Largest scene file read, bytes (the server applies its own, smaller, payload limit).
 const MAX_SCENE_BYTES: usize = 64 << 20;
@@ -31,15 +31,9 @@ pub struct PredictArgs {
     /// Forecast options (each overrides the scene's own).
     #[command(flatten)]
     pub forecast: ForecastFlags,
-    /// Request codec; the reply comes back in the same one.
-    #[arg(long, value_enum, default_value_t = CodecArg::Bincode)]
-    pub codec: CodecArg,
-    /// Output format.
-    #[arg(long, value_enum, default_value_t = OutputFormat::Table)]
-    pub format: OutputFormat,
-    /// Connection flags.
+    /// Codec, output format and connection.
     #[command(flatten)]
-    pub connect: ConnectArgs,
+    pub online: OnlineArgs,
 }
 
 impl PredictArgs {
@@ -206,12 +200,12 @@ fn write_modes(forecast: &Forecast, width: usize, mut out: impl Write) -> io::Re
 pub async fn run(args: &PredictArgs, mut out: impl Write) -> anyhow::Result<u8> {
     let mut snapshot = read_scene(&args.scene)?;
     args.apply(&mut snapshot);
-    let client = args.connect.connect(args.codec.into(), true).await?;
+    let client = args.online.connect(true).await?;
     let forecast = client
         .predict(&snapshot, &args.model)
         .await
         .with_context(|| format!("forecasting {} with {}", args.scene.display(), args.model))?;
-    match args.format {
+    match args.online.format {
         OutputFormat::Table => write_table(&forecast, &mut out)?,
         OutputFormat::Json => {
             serde_json::to_writer_pretty(&mut out, &forecast)?;

@@ -23,7 +23,7 @@ use neurosym_core::window::{SceneWindow, WindowConfig, windows_from_rows};
 use neurosym_proto::{Forecast, Horizon, Snapshot};
 use serde::Serialize;
 
-use super::online::{CodecArg, ConnectArgs, OutputFormat};
+use super::online::{OnlineArgs, OutputFormat};
 use crate::client::Client;
 use crate::load::scene::window_snapshot;
 
@@ -72,15 +72,9 @@ pub struct ScoreArgs {
     /// Joint draws M the server reduces to modes (`options.draws`; default: the server's).
     #[arg(long)]
     pub draws: Option<u32>,
-    /// Request codec.
-    #[arg(long, value_enum, default_value_t = CodecArg::Bincode)]
-    pub codec: CodecArg,
-    /// Output format: a table, or one JSON object.
-    #[arg(long, value_enum, default_value_t = OutputFormat::Table)]
-    pub format: OutputFormat,
-    /// Connection flags.
+    /// Codec, output format and connection.
     #[command(flatten)]
-    pub connect: ConnectArgs,
+    pub online: OnlineArgs,
 }
 
 /// One model's score.
@@ -326,12 +320,12 @@ pub async fn run(args: &ScoreArgs, mut out: impl Write) -> anyhow::Result<u8> {
         args.tracks.display(),
         WindowConfig::sgan(args.pred_len).seq_len()
     );
-    let client = args.connect.connect(args.codec.into(), true).await?;
+    let client = args.online.connect(true).await?;
     let mut scores = Vec::new();
     for model in &args.models {
         scores.push(score_model(&client, args, model, &windows).await?);
     }
-    match args.format {
+    match args.online.format {
         OutputFormat::Table => write_table(&scores, args, &mut out)?,
         OutputFormat::Json => {
             serde_json::to_writer_pretty(&mut out, &scores)?;

@@ -14,7 +14,7 @@ use neurosym_core::dataset::{Row, read_eth_ucy};
 use neurosym_proto::{AgentKind, Observation, ObservedAgent, PROTOCOL_VERSION, PredictOptions};
 
 use super::forecast_flags::ForecastFlags;
-use super::online::{CodecArg, ConnectArgs, OutputFormat};
+use super::online::{OnlineArgs, OutputFormat};
 use crate::stream::{StreamEvent, StreamHandle};
 
 /// Arguments of `neurosym stream`.
@@ -47,15 +47,9 @@ pub struct StreamArgs {
     /// How long to wait for the last forecasts after the last frame, milliseconds.
     #[arg(long, default_value_t = 2000)]
     pub linger_ms: u64,
-    /// Codec of the frames, and of what the server publishes for them.
-    #[arg(long, value_enum, default_value_t = CodecArg::Bincode)]
-    pub codec: CodecArg,
-    /// Output: one line per forecast or error (table), or one JSON object per line (json).
-    #[arg(long, value_enum, default_value_t = OutputFormat::Table)]
-    pub format: OutputFormat,
-    /// Connection flags.
+    /// Codec, output format and connection.
     #[command(flatten)]
-    pub connect: ConnectArgs,
+    pub online: OnlineArgs,
 }
 
 impl StreamArgs {
@@ -171,7 +165,7 @@ pub async fn run(args: &StreamArgs, mut out: impl Write) -> anyhow::Result<u8> {
         &args.options(),
     );
     anyhow::ensure!(!frames.is_empty(), "no frame to replay");
-    let client = args.connect.connect(args.codec.into(), false).await?;
+    let client = args.online.connect(false).await?;
     let stream = client.open_stream(&args.stream).await?;
     let (mut forecasts, mut errors) = (0, 0);
     let started = tokio::time::Instant::now();
@@ -180,7 +174,7 @@ pub async fn run(args: &StreamArgs, mut out: impl Write) -> anyhow::Result<u8> {
         let at = Duration::from_secs_f64((frame.stamp - first) / args.speed);
         tokio::time::sleep_until(started + at).await;
         stream.publish(frame).await?;
-        let (f, e) = drain(&stream, args.format, &mut out)?;
+        let (f, e) = drain(&stream, args.online.format, &mut out)?;
         (forecasts, errors) = (forecasts + f, errors + e);
     }
     let linger = tokio::time::Instant::now() + Duration::from_millis(args.linger_ms);
@@ -192,7 +186,7 @@ pub async fn run(args: &StreamArgs, mut out: impl Write) -> anyhow::Result<u8> {
                     StreamEvent::Forecast(_) => forecasts += 1,
                     StreamEvent::Error(_) => errors += 1,
                 }
-                write_event(&event, args.format, &mut out)?;
+                write_event(&event, args.online.format, &mut out)?;
             }
             None => break,
         }

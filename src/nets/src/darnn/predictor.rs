@@ -236,6 +236,7 @@ mod tests {
             metrics: BTreeMap::new(),
             created_at: 0.0,
             source_revision: "test".into(),
+            purpose: None,
         })
     }
 

@@ -480,6 +480,7 @@ impl Trainable for DarnnTrainer {
             metrics: BTreeMap::new(),
             created_at: run.created_at,
             source_revision: source_revision(),
+            purpose: None,
         };
         let tensors = if self.args.patience > 0 && !self.best.is_empty() {
             self.best.clone()

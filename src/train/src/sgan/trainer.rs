@@ -259,6 +259,7 @@ impl SganTrainer {
             metrics: BTreeMap::new(),
             created_at,
             source_revision: source_revision(),
+            purpose: None,
         })
     }
 
