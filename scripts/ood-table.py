@@ -57,13 +57,16 @@ if not a.table_only:
                 continue
             cmd = [a.bin, "eval", "--model", path, "--dataset", scene, "--split", "test",
                    "--pred-len", str(a.pred), "--samples", str(k), "--seed", "0",
-                   "--modes", "1,6,10,20", "--draws", "200", "--format", "json"] + extra
+                   "--format", "json"] + extra
+            # One sample is deterministic CV: drawing M for modes would make it CV-S.
+            if k > 1:
+                cmd += ["--modes", "1,6,10,20", "--draws", "200"]
             out = subprocess.run(cmd, check=True, capture_output=True, text=True,
                                  env={**os.environ, "RAYON_NUM_THREADS": "1"}).stdout
             r = json.loads(out)
             row = {"row": name, "scene": scene, "model": path, "command": " ".join(cmd),
                    "scene_protocol": r["scenes"][scene],
-                   "modes": r["modes"]["scenes"][scene]}
+                   "modes": r.get("modes", {}).get("scenes", {}).get(scene)}
             done[(name, scene)] = row
             with open(jsonl, "a") as f:
                 f.write(json.dumps(row) + "\n")
@@ -75,6 +78,8 @@ def avg(name):
         return None
     out = {"ade": statistics.mean(r["scene_protocol"]["ade"] for r in rs),
            "fde": statistics.mean(r["scene_protocol"]["fde"] for r in rs)}
+    if any(r["modes"] is None for r in rs):
+        return out
     for i, k in enumerate([1, 6, 10, 20]):
         for f in ["min_ade", "min_fde", "miss_rate", "brier_min_fde"]:
             out[f"{f}_{k}"] = statistics.mean(r["modes"][i][f] for r in rs)
@@ -82,6 +87,9 @@ def avg(name):
 
 
 def line(label, v):
+    if "min_fde_1" not in v:
+        # One deterministic path (CV, K = 1): no modes but itself.
+        return f"| {label} | {v['ade']:.3f} / {v['fde']:.3f} | — | — | — | — | — | {v['fde']:.3f} |"
     return (f"| {label} | {v['ade']:.3f} / {v['fde']:.3f} | {v['min_ade_20']:.3f} / {v['min_fde_20']:.3f} | "
             f"{v['min_ade_6']:.3f} / {v['min_fde_6']:.3f} | {v['brier_min_fde_6']:.3f} | {100 * v['miss_rate_6']:.1f} | "
             f"{v['min_fde_10']:.3f} / {v['brier_min_fde_10']:.3f} | {v['min_fde_1']:.3f} |")

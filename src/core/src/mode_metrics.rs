@@ -99,6 +99,29 @@ pub struct ModeSummary {
     pub brier_min_fde: f64,
 }
 
+impl ModeSummary {
+    /// The Markdown table header of [`ModeSummary::markdown_row`], its first column `first`.
+    pub fn markdown_header(first: &str) -> String {
+        format!(
+            "| {first} | K | minADE | minFDE | MR % | brier-minFDE | agents |\n|---|---:|---:|---:|---:|---:|---:|"
+        )
+    }
+
+    /// One Markdown table row, labelled `label`: K, minADE, minFDE, MR in percent,
+    /// brier-minFDE (metres to 3 decimals), agents.
+    pub fn markdown_row(&self, label: &str) -> String {
+        format!(
+            "| {label} | {} | {:.3} | {:.3} | {:.1} | {:.3} | {} |",
+            self.k,
+            self.min_ade,
+            self.min_fde,
+            100.0 * self.miss_rate,
+            self.brier_min_fde,
+            self.n_agents
+        )
+    }
+}
+
 impl ModeEvaluation {
     /// Adds one person.
     pub fn add(&mut self, e: &ModeErrors) {

@@ -100,7 +100,7 @@ pub struct Mode {
 /// The modes of one person from `draws` (M paths of `steps` points each, draw-major:
 /// `draws[m * steps + t]`): at most `cfg.k`, fewer when fewer draws are distinct.
 pub fn agent_modes(draws: &[Point], steps: usize, cfg: &ModeConfig) -> Result<Vec<Mode>> {
-    if cfg.k == 0 || steps == 0 || draws.is_empty() || draws.len() % steps != 0 {
+    if cfg.k == 0 || steps == 0 || draws.is_empty() || !draws.len().is_multiple_of(steps) {
         return Err(Error::InvalidArgument(format!(
             "modes need K ≥ 1 and whole paths (K {}, {} points of {steps}-step paths)",
             cfg.k,
@@ -133,7 +133,7 @@ pub fn scene_modes(
     cfg: &ModeConfig,
 ) -> Result<Vec<Vec<Mode>>> {
     let per_draw = steps * agents;
-    if per_draw == 0 || samples.len() % per_draw != 0 {
+    if per_draw == 0 || !samples.len().is_multiple_of(per_draw) {
         return Err(Error::InvalidArgument(format!(
             "{} points are not whole draws of {agents} agents × {steps} steps",
             samples.len()

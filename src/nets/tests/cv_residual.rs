@@ -219,12 +219,13 @@ fn speed_gated_noise_gives_a_standing_agent_one_forecast_in_both_paths() -> Test
     Ok(())
 }
 
-/// Issue 14: the shipped default (speed-gated, G = 0.2) gives a person standing still one forecast
-/// in every sample, through both serving paths, and keeps it near where it stood.
+/// Issue 14: the speed-gated model (G = 0.2; shipped as `default-joint`, the default before issue
+/// 26) gives a person standing still one forecast in every sample, through both serving paths,
+/// and keeps it near where it stood.
 #[test]
-fn the_shipped_default_keeps_a_standing_person_in_place() -> TestResult {
-    let path =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/default.safetensors");
+fn the_gated_model_keeps_a_standing_person_in_place() -> TestResult {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../models/default-joint.safetensors");
     let bytes = std::fs::read(&path)?;
     let sc = scene();
     for backend in [InferenceBackend::Fast, InferenceBackend::Candle] {

@@ -485,27 +485,14 @@ fn write_modes_table(out: &mut impl Write, r: &ModesReport, order: &[String]) ->
         "\nPer-person modes from {} draws ({}, {}, {}):\n",
         plan.draws, plan.rule, plan.space, plan.representative
     )?;
-    writeln!(
-        out,
-        "| scene | K | minADE | minFDE | MR % | brier-minFDE | agents |"
-    )?;
-    writeln!(out, "|---|---|---|---|---|---|---|")?;
+    writeln!(out, "{}", ModeSummary::markdown_header("scene"))?;
     let rows = order
         .iter()
         .filter_map(|name| r.scenes.get(name).map(|m| (name.as_str(), m)))
         .chain(r.average.as_ref().map(|m| ("AVG", m)));
     for (name, summaries) in rows {
         for m in summaries {
-            writeln!(
-                out,
-                "| {name} | {} | {:.3} | {:.3} | {:.1} | {:.3} | {} |",
-                m.k,
-                m.min_ade,
-                m.min_fde,
-                100.0 * m.miss_rate,
-                m.brier_min_fde,
-                m.n_agents
-            )?;
+            writeln!(out, "{}", m.markdown_row(name))?;
         }
     }
     Ok(())

@@ -280,24 +280,10 @@ fn write_table(
         return Ok(());
     }
     writeln!(out, "\nper-person modes:")?;
-    writeln!(
-        out,
-        "| model | K | minADE | minFDE | MR % | brier-minFDE | agents |"
-    )?;
-    writeln!(out, "|---|---:|---:|---:|---:|---:|---:|")?;
+    writeln!(out, "{}", ModeSummary::markdown_header("model"))?;
     for s in scores {
         for m in &s.modes {
-            writeln!(
-                out,
-                "| {} | {} | {:.3} | {:.3} | {:.1} | {:.3} | {} |",
-                s.model,
-                m.k,
-                m.min_ade,
-                m.min_fde,
-                100.0 * m.miss_rate,
-                m.brier_min_fde,
-                m.n_agents
-            )?;
+            writeln!(out, "{}", m.markdown_row(&s.model))?;
         }
     }
     Ok(())
