@@ -37,7 +37,7 @@ pub use flops::{FlopCount, flops_per_scene, train_step_flops};
 pub use forward::{BatchInput, FastScratch, FastSgan};
 pub use train::{FastGeneratorStep, LossWeights, StepOutput, TrainBatch, TrainBuffers};
 
-use crate::model_file::{Manifest, ModelFileError};
+use crate::model_file::ModelFileError;
 use crate::predictor::{ModelSpec, PredictJob, Prediction, Predictor, check_job};
 use crate::sgan::{PairWeighting, packing};
 use crate::sgan_predictor::SganPredictor;
@@ -116,26 +116,6 @@ impl FastSganPredictor {
             weighting: reference.weighting().cloned(),
             scratch: Mutex::new(Vec::new()),
         })
-    }
-
-    /// Builds the predictor from a parsed model file (validated as [`SganPredictor::from_manifest`]).
-    pub fn from_manifest(
-        name: &str,
-        manifest: &Manifest,
-        tensors: HashMap<String, Tensor>,
-    ) -> std::result::Result<Self, ModelFileError> {
-        let reference = SganPredictor::from_manifest(name, manifest, tensors.clone())?;
-        Self::from_candle(&reference, &tensors)
-    }
-
-    /// Builds the predictor from a released SGAN checkpoint (as [`SganPredictor::from_released`]).
-    pub fn from_released(
-        name: &str,
-        metadata: &HashMap<String, String>,
-        tensors: HashMap<String, Tensor>,
-    ) -> std::result::Result<Self, ModelFileError> {
-        let reference = SganPredictor::from_released(name, metadata, tensors.clone())?;
-        Self::from_candle(&reference, &tensors)
     }
 
     /// The generator on flat buffers.

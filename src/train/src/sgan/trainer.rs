@@ -136,20 +136,6 @@ impl SganTrainer {
         })
     }
 
-    /// Replaces the generator step, e.g. by a faster implementation of the same arithmetic (it
-    /// must draw from the RNG as [`GeneratorStep::step`] says for runs to stay comparable).
-    pub fn with_generator_step(mut self, step: Box<dyn GeneratorStep>) -> Self {
-        self.generator_step = step;
-        self
-    }
-
-    /// Skips the D step of every iteration: D keeps its initial weights, and neither a batch nor
-    /// noise is drawn for it (so the run's RNG stream differs from a run with D steps).
-    pub fn without_discriminator_step(mut self) -> Self {
-        self.discriminator = None;
-        self
-    }
-
     /// The model configuration.
     pub fn config(&self) -> &SganConfig {
         &self.cfg
