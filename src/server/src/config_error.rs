@@ -14,7 +14,7 @@ pub enum ConfigError {
         /// The reason.
         source: std::io::Error,
     },
-    /// The file is not valid TOML for [`ServeConfig`].
+    /// The file is not valid TOML for [`ServeConfig`](crate::config::ServeConfig).
     #[error("{}: {source}", path.display())]
     Parse {
         /// The file.
