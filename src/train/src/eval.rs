@@ -23,7 +23,8 @@ use neurosym_nets::predictor::{CvPredictor, Predictor};
 
 use crate::evaluate::{EvalPlan, evaluate_windows_with};
 use crate::mode_scoring::ModesPlan;
-pub use crate::report_format::Format;
+use crate::report_format::Format;
+use crate::sgan::data::union_windows;
 use serde::Serialize;
 
 /// Arguments of `neurosym-train eval`.
@@ -414,20 +415,6 @@ fn scene_set(scene: EthUcyScene, root: &Path, split: Split, cfg: &WindowConfig) 
         windows: set.windows,
         stream: scene as u64,
     })
-}
-
-/// Every ETH/UCY recording's `split` file once (the files of the five scenes' splits, deduplicated
-/// by name), as `train sgan --dataset all` reads them.
-fn union_windows(root: &Path, split: Split, cfg: &WindowConfig) -> Result<Vec<SceneWindow>> {
-    let mut files: BTreeMap<std::ffi::OsString, PathBuf> = BTreeMap::new();
-    for scene in EthUcyScene::ALL {
-        for f in scene.split_files(root, split)? {
-            if let Some(name) = f.file_name() {
-                files.entry(name.to_owned()).or_insert(f);
-            }
-        }
-    }
-    Ok(WindowSet::from_files(files.into_values().collect(), *cfg)?.windows)
 }
 
 /// The modes plan of `--modes` (none when empty); `--draws` below the largest K is an error.

@@ -147,20 +147,8 @@ pub(crate) fn dataset_splits(
 
 /// The union of the five train (val) splits: every recording's train (val) file once; no test.
 fn union_splits(root: &std::path::Path, wcfg: WindowConfig) -> Result<Splits> {
-    let mut by_split = Vec::new();
-    for split in [Split::Train, Split::Val] {
-        let mut files: BTreeMap<std::ffi::OsString, PathBuf> = BTreeMap::new();
-        for scene in EthUcyScene::ALL {
-            for f in scene.split_files(root, split)? {
-                if let Some(name) = f.file_name() {
-                    files.entry(name.to_owned()).or_insert(f);
-                }
-            }
-        }
-        by_split.push(WindowSet::from_files(files.into_values().collect(), wcfg)?.windows);
-    }
-    let val = by_split.pop().unwrap_or_default();
-    let train = by_split.pop().unwrap_or_default();
+    let train = union_windows(root, Split::Train, &wcfg)?;
+    let val = union_windows(root, Split::Val, &wcfg)?;
     Ok(Splits {
         train,
         val,
@@ -170,6 +158,24 @@ fn union_splits(root: &std::path::Path, wcfg: WindowConfig) -> Result<Splits> {
             .map(|s| s.name().to_string())
             .collect(),
     })
+}
+
+/// Every ETH/UCY recording's `split` file once (the five scenes' split files, deduplicated by
+/// name), as `--dataset all` reads them.
+pub(crate) fn union_windows(
+    root: &Path,
+    split: Split,
+    wcfg: &WindowConfig,
+) -> Result<Vec<SceneWindow>> {
+    let mut files: BTreeMap<std::ffi::OsString, PathBuf> = BTreeMap::new();
+    for scene in EthUcyScene::ALL {
+        for f in scene.split_files(root, split)? {
+            if let Some(name) = f.file_name() {
+                files.entry(name.to_owned()).or_insert(f);
+            }
+        }
+    }
+    Ok(WindowSet::from_files(files.into_values().collect(), *wcfg)?.windows)
 }
 
 /// Leave-one-out: train and val on the other four scenes, test on `scene`.
