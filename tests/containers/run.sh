@@ -180,6 +180,9 @@ wait_for "settled after rolling" 60 settled || record rolling FAIL "replicas did
 # ---- train: the trainer writes trained.safetensors into the volume, under load ----
 VOLUME_DIR="$(docker volume inspect -f '{{.Mountpoint}}' "${PROJECT}_models")"
 # A tiny run (the compose file's own command trains longer): the point is the file's path.
+# The models each replica serves before the trainer's file lands (built-ins and the shipped
+# default): the trained file adds one.
+BASE_MODELS=$(client health --format json --timeout-ms 1000 | jq '[.[].models] | min')
 load_start train 45
 t0=$(date +%s.%N)
 compose --profile train run --rm trainer train sgan --arch neurosym-sgan --dataset zara1 \
@@ -190,7 +193,7 @@ seen_file="" seen_both=""
 deadline=$((SECONDS + 40))
 while [ "$SECONDS" -lt "$deadline" ]; do
   [ -z "$seen_file" ] && [ -f "$VOLUME_DIR/trained.safetensors" ] && seen_file=$(date +%s.%N)
-  if [ -n "$seen_file" ] && health_is 'length == 2 and all(.[]; .models == 2 and .status == "ok")'; then
+  if [ -n "$seen_file" ] && health_is "length == 2 and all(.[]; .models == $((BASE_MODELS + 1)) and .status == \"ok\")"; then
     seen_both=$(date +%s.%N); break
   fi
   sleep 0.1

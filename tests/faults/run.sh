@@ -161,8 +161,8 @@ fault() {
 # After a phase: the state every replica must be in before the next one.
 settled() {
   case "$1" in
-    model) health_is 'length == 2 and all(.[]; .models == 2 and .status == "ok")' ;;
-    corrupt) health_is 'length == 2 and all(.[]; .models == 2 and .status == "degraded")' ;;
+    model) health_is "length == 2 and all(.[]; .models == $((BASE_MODELS + 1)) and .status == \"ok\")" ;;
+    corrupt) health_is "length == 2 and all(.[]; .models == $((BASE_MODELS + 1)) and .status == \"degraded\")" ;;
     *) health_is 'length == 2 and all(.[]; .status == "ok")' ;;
   esac
 }
@@ -208,6 +208,9 @@ start_router
 start_server 1
 start_server 2
 settled steady || die "the replicas did not come up (logs in $WORK; set KEEP_WORK=1 to keep them)"
+# The models each replica serves before any file is dropped (the built-in ones): a dropped
+# model adds one to this.
+BASE_MODELS=$(client health --format json | jq '[.[].models] | min')
 for p in $PHASES; do phase "$p"; done
 
 {
