@@ -70,7 +70,9 @@ pub use message::{Message, PROTOCOL_VERSION};
 pub use model_info::{ModelInfo, ModelList, RejectedModel};
 pub use observation::{Observation, ObservedAgent};
 pub use qtc_labels::{ParamError, Q12, QtcCalculus, QtcLabels, QtcParams};
-pub use service_stats::{FrameCounts, QtcStats, StreamStats};
+pub use service_stats::{
+    FrameCounts, QtcStats, Ros2MessageCounts, Ros2ObjectCounts, Ros2Stats, StreamStats,
+};
 pub use snapshot::{
     AgentKind, AgentTrack, Horizon, PredictOptions, Snapshot, StampedPoint, StaticObject,
 };

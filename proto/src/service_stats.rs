@@ -54,3 +54,63 @@ pub struct FrameCounts {
     /// Frames dropped unread because newer ones filled the inbox (backpressure).
     pub dropped: u64,
 }
+
+/// The ROS 2 interface: tracks kept now, messages and objects received, forecasts published.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default)]
+pub struct Ros2Stats {
+    /// Whether the server is a ROS 2 node (`[ros2] enabled`).
+    pub enabled: bool,
+    /// People tracked now, over the input topics.
+    pub tracks: u32,
+    /// Messages received on the input topics, and what became of them.
+    pub messages: Ros2MessageCounts,
+    /// Objects of accepted messages, and what became of them.
+    pub objects: Ros2ObjectCounts,
+    /// `PredictedObjects` published (`ok`) and forecasts that failed, by code.
+    pub forecasts: OutcomeCounts,
+    /// Forecasts skipped because a newer message of the same topic superseded them before a
+    /// worker took them (backpressure).
+    pub forecasts_dropped: u64,
+    /// Message arrival to `PredictedObjects` publication, microseconds.
+    pub latency_us: LatencySummary,
+}
+
+/// What became of the messages received on the ROS 2 input topics. Every refused message is
+/// counted under one cause.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(default)]
+pub struct Ros2MessageCounts {
+    /// Messages received.
+    pub received: u64,
+    /// Messages whose people were added to the histories.
+    pub accepted: u64,
+    /// Dropped unread because newer ones filled the inbox (backpressure).
+    pub dropped: u64,
+    /// Not valid CDR for the topic's type.
+    pub bad_cdr: u64,
+    /// Another type (or type hash) than the topic's.
+    pub wrong_type: u64,
+    /// A stamp not after the topic's last one.
+    pub out_of_order: u64,
+    /// A `frame_id` other than the topic's.
+    pub frame_changed: u64,
+    /// Over a limit of the histories (people, memory) or of predict.
+    pub limit: u64,
+}
+
+/// What became of the objects (people) in accepted ROS 2 messages.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(default)]
+pub struct Ros2ObjectCounts {
+    /// Taken as people and forecast.
+    pub taken: u64,
+    /// Left out: their most probable label is not one of `ros2.labels`.
+    pub ignored: u64,
+    /// Left out: a label the message type does not define.
+    pub unknown_label: u64,
+    /// Left out: a NaN or infinite position, or an id already in the message.
+    pub bad_value: u64,
+    /// Taken, with a new history: the track jumped further than `ros2.jump_distance_m`.
+    pub restarted: u64,
+}

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::counts::{LatencySummary, OutcomeCounts};
 use crate::forecast::ModelRef;
 use crate::message::{default_version, impl_message};
-use crate::service_stats::{QtcStats, StreamStats};
+use crate::service_stats::{QtcStats, Ros2Stats, StreamStats};
 
 /// Counters and latencies of one replica since start. JSON-only.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
@@ -43,6 +43,9 @@ pub struct Stats {
     /// The streaming mode (`neurosym/v1/observe/*`); zero from servers without it.
     #[serde(default)]
     pub streams: StreamStats,
+    /// The ROS 2 interface; zero (`enabled: false`) from servers without it.
+    #[serde(default)]
+    pub ros2: Ros2Stats,
     /// The same figures over the last minute only (absent from servers that keep none).
     #[serde(default)]
     pub window: Option<StatsWindow>,

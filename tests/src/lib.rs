@@ -8,6 +8,8 @@ use anyhow::Context;
 use neurosym_proto::{AgentTrack, Horizon, Snapshot, StampedPoint};
 pub use neurosym_testkit::*;
 
+pub mod python;
+
 /// A released SGAN-20VP-20 checkpoint (ZARA1, pred 12) from the data root.
 pub fn sgan_pooling_file() -> PathBuf {
     reference("sgan-20vp-20/zara1_12.safetensors")

@@ -14,5 +14,6 @@ mod overload;
 mod predict;
 mod qtc;
 mod reload;
+mod ros2;
 mod shutdown;
 mod stream;

@@ -263,6 +263,33 @@ pub fn stats() -> Stats {
             streams_expired: 1,
             latency_us: summary(4_000),
         },
+        ros2: Ros2Stats {
+            enabled: true,
+            tracks: 20,
+            messages: Ros2MessageCounts {
+                received: 600,
+                accepted: 590,
+                dropped: 1,
+                bad_cdr: 2,
+                wrong_type: 3,
+                out_of_order: 1,
+                frame_changed: 1,
+                limit: 2,
+            },
+            objects: Ros2ObjectCounts {
+                taken: 11_000,
+                ignored: 300,
+                unknown_label: 1,
+                bad_value: 2,
+                restarted: 4,
+            },
+            forecasts: OutcomeCounts {
+                ok: 585,
+                ..OutcomeCounts::default()
+            },
+            forecasts_dropped: 5,
+            latency_us: summary(3_000),
+        },
         window: Some(StatsWindow {
             seconds: 57.5,
             requests: OutcomeCounts {

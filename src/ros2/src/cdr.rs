@@ -50,10 +50,7 @@ pub fn decode<T: DeserializeOwned>(payload: &[u8]) -> Result<T, CdrError> {
         (a, b) => return Err(CdrError::Encapsulation(a, b)),
     };
     decoded.map(|(m, _)| m).map_err(|e| CdrError::Body {
-        type_name: std::any::type_name::<T>()
-            .rsplit("::")
-            .next()
-            .unwrap_or(""),
+        type_name: std::any::type_name::<T>().rsplit("::").next().unwrap_or(""),
         cause: e.to_string(),
     })
 }

@@ -28,7 +28,10 @@ mod tests {
 
     #[test]
     fn the_dds_name_of_a_message() {
-        assert_eq!(dds_name("std_msgs/msg/String"), "std_msgs::msg::dds_::String_");
+        assert_eq!(
+            dds_name("std_msgs/msg/String"),
+            "std_msgs::msg::dds_::String_"
+        );
         assert_eq!(
             dds_name("autoware_perception_msgs/msg/PredictedObjects"),
             "autoware_perception_msgs::msg::dds_::PredictedObjects_"

@@ -14,6 +14,7 @@ use neurosym_nets::fast::InferenceBackend;
 use serde::{Deserialize, Serialize};
 
 use crate::config_error::ConfigError;
+use crate::ros2_config::Ros2Config;
 use crate::stream_config::StreamConfig;
 
 /// The service configuration. Every field has a default, so an empty TOML file is valid.
@@ -59,6 +60,8 @@ pub struct ServeConfig {
     pub metrics_listen: Option<SocketAddr>,
     /// The streaming mode (`[stream]`).
     pub stream: StreamConfig,
+    /// The ROS 2 interface (`[ros2]`; off by default).
+    pub ros2: Ros2Config,
     /// How per-person modes are reduced from joint draws (`[modes]`).
     pub modes: ModesConfig,
 }
@@ -121,6 +124,7 @@ impl Default for ServeConfig {
             probe_listen: None,
             metrics_listen: None,
             stream: StreamConfig::default(),
+            ros2: Ros2Config::default(),
             modes: ModesConfig::default(),
         }
     }
@@ -387,7 +391,8 @@ impl ServeConfig {
             self.cv.speed_std,
             "must be a finite number >= 0",
         )?;
-        self.stream.validate()
+        self.stream.validate()?;
+        self.ros2.validate()
     }
 }
 

@@ -19,16 +19,16 @@ use crate::worker::{Job, Request};
 pub enum Entry {
     /// A predict query, answered on its zenoh query.
     Query(Responder),
-    /// A stream's due forecast, published on the stream's keys.
+    /// A history's due forecast (a stream's, a ROS 2 topic's), published where it says.
     Stream(StreamRequest),
 }
 
 impl Entry {
-    /// The stream a stream request belongs to (its key for "latest per stream").
-    pub fn stream(&self) -> Option<&str> {
+    /// The key a history's request is latest for (a stream, a ROS 2 topic).
+    pub fn latest_key(&self) -> Option<&str> {
         match self {
             Entry::Query(_) => None,
-            Entry::Stream(s) => Some(&s.stream),
+            Entry::Stream(s) => Some(&s.key),
         }
     }
 
@@ -64,16 +64,16 @@ impl Request for Entry {
     }
 }
 
-/// The predict queue takes stream forecasts: latest per stream, and a full or closed queue
-/// publishes `overloaded` / `shutting_down` on the stream's error key.
+/// The predict queue takes the histories' forecasts: latest per key, and a full or closed queue
+/// publishes `overloaded` / `shutting_down` through the request's reply.
 impl ForecastSink for BatchQueue<Job<Entry>> {
     fn submit(&self, request: StreamRequest, model: String) -> Submitted {
-        let stream = request.stream.clone();
+        let key = request.key.clone();
         let job = Job {
             request: Entry::Stream(request),
             model,
         };
-        match self.push_replacing(job, |waiting| waiting.request.stream() == Some(&stream)) {
+        match self.push_replacing(job, |waiting| waiting.request.latest_key() == Some(&key)) {
             Ok(None) => Submitted::Queued,
             // The stale forecast is superseded: nothing is published for it.
             Ok(Some(_stale)) => Submitted::ReplacedStale,

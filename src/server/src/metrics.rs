@@ -36,6 +36,13 @@ struct RequestLabels {
     code: &'static str,
 }
 
+/// Labels of `neurosym_ros2_inputs_total`.
+#[derive(Debug, Clone, Hash, PartialEq, Eq, EncodeLabelSet)]
+struct Ros2Labels {
+    topic: String,
+    outcome: &'static str,
+}
+
 /// Labels of the per-model histograms.
 #[derive(Debug, Clone, Hash, PartialEq, Eq, EncodeLabelSet)]
 struct ModelLabels {
@@ -122,6 +129,7 @@ pub struct Metrics {
     total: HistogramFamily,
     batch_size: HistogramFamily,
     reloads: Family<ReloadLabels, Counter>,
+    ros2: Family<Ros2Labels, Counter>,
     live: Arc<OnceLock<LiveState>>,
 }
 
@@ -177,6 +185,13 @@ impl Metrics {
             "Model-file events: ok (loaded), error (rejected), unloaded (file deleted)",
             reloads.clone(),
         );
+        let ros2 = Family::<Ros2Labels, Counter>::default();
+        registry.register(
+            "ros2_inputs",
+            "ROS 2 input messages (received, accepted, or the cause they were refused for) and \
+             objects left out (unknown_label, bad_value), by input topic",
+            ros2.clone(),
+        );
         let live = Arc::new(OnceLock::new());
         registry.register_collector(Box::new(LiveCollector { live: live.clone() }));
         Self {
@@ -187,6 +202,7 @@ impl Metrics {
             total,
             batch_size,
             reloads,
+            ros2,
             live,
         }
     }
@@ -195,6 +211,16 @@ impl Metrics {
     /// are ignored).
     pub fn set_live(&self, live: LiveState) {
         let _ = self.live.set(live);
+    }
+
+    /// Counts `n` ROS 2 inputs of `topic` (`tracked_objects` or `people`) with `outcome`.
+    pub fn record_ros2(&self, topic: &str, outcome: &'static str, n: u64) {
+        self.ros2
+            .get_or_create(&Ros2Labels {
+                topic: topic.to_string(),
+                outcome,
+            })
+            .inc_by(n);
     }
 
     /// Counts one answered request of `model` (`""` before a model was resolved).

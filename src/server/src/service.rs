@@ -45,6 +45,7 @@ use crate::qtc::QtcService;
 use crate::queue::{BatchQueue, PushError};
 use crate::registry::ModelRegistry;
 use crate::reply::{Responder, request_codec};
+use crate::ros2::Ros2Service;
 use crate::shutdown::Shutdown;
 use crate::stats::ServerStats;
 use crate::stream::StreamService;
@@ -87,6 +88,8 @@ struct Service {
     qtc: QtcService,
     /// The streaming mode (`neurosym/v1/observe/*`).
     streams: StreamService,
+    /// The ROS 2 interface (off unless `ros2.enabled`).
+    ros2: Ros2Service,
 }
 
 async fn serve(
@@ -113,6 +116,7 @@ async fn serve(
     let queue = Arc::new(BatchQueue::new(cfg.queue_capacity.get()));
     let qtc = QtcService::start(session, cfg.clone(), registry.clone()).await?;
     let streams = StreamService::start(session, cfg.clone(), queue.clone()).await?;
+    let ros2 = Ros2Service::start(session, cfg.clone(), queue.clone(), stats.clone()).await?;
     let ctx = Arc::new(WorkerContext {
         cfg: cfg.clone(),
         queue,
@@ -126,6 +130,7 @@ async fn serve(
         draining: AtomicBool::new(false),
         qtc,
         streams,
+        ros2,
     });
 
     let declared = match declare(session, &service).await {
@@ -209,6 +214,7 @@ async fn serve(
     service.draining.store(true, Ordering::SeqCst);
     // The stream thread queues what it received before the queue closes, so it is served too.
     service.streams.stop().await;
+    service.ros2.stop().await;
     ctx.queue.close();
     service.qtc.drain();
     tokio::task::spawn_blocking(move || workers.join())
@@ -423,6 +429,7 @@ impl Service {
         );
         reply.stats.qtc = self.qtc.stats();
         reply.stats.streams = self.streams.stats();
+        reply.stats.ros2 = self.ros2.stats();
         reply_json(&query, &keys::stats(&self.zid), &reply);
     }
 }

@@ -196,6 +196,7 @@ impl ServerStats {
             models,
             qtc: Default::default(),
             streams: Default::default(),
+            ros2: Default::default(),
             window: Some(self.window.summary(Instant::now())),
         };
         StatsReply {

@@ -326,6 +326,7 @@ mod tests {
             models: Vec::new(),
             qtc: Default::default(),
             streams: Default::default(),
+            ros2: Default::default(),
             window: Some(window),
         };
         let mut out = Vec::new();

@@ -136,6 +136,7 @@ impl ReplicaRun {
             models: Vec::new(),
             qtc: Default::default(),
             streams: Default::default(),
+            ros2: Default::default(),
             window: None,
         };
         let b = before.unwrap_or(&zero);
@@ -244,6 +245,7 @@ mod tests {
             models: Vec::new(),
             qtc: Default::default(),
             streams: Default::default(),
+            ros2: Default::default(),
             window: None,
         }
     }

@@ -13,6 +13,14 @@ pub struct Uuid {
 }
 
 impl Uuid {
+    /// A stable id for a track known by name only (a `people_msgs/Person`): XXH3-128 of the
+    /// name.
+    pub fn from_name(name: &str) -> Self {
+        Self {
+            uuid: xxhash_rust::xxh3::xxh3_128(name.as_bytes()).to_le_bytes(),
+        }
+    }
+
     /// The bytes as 32 lowercase hex digits.
     pub fn hex(&self) -> String {
         self.uuid.iter().map(|b| format!("{b:02x}")).collect()

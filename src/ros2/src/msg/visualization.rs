@@ -1,5 +1,5 @@
-//! `visualization_msgs/MarkerArray`: line strips RViz draws. Humble's `Marker` lacks the texture
-//! and mesh-file fields later distros added, so it has a struct of its own.
+//! `visualization_msgs/MarkerArray`: line strips RViz draws (the same definition from Humble on:
+//! rosbags' Humble and Jazzy type stores agree field for field).
 
 use serde::{Deserialize, Serialize};
 
@@ -49,7 +49,7 @@ pub struct MeshFile {
     pub data: Vec<u8>,
 }
 
-/// `visualization_msgs/msg/Marker` (Jazzy and later).
+/// `visualization_msgs/msg/Marker`.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Marker {
     /// Stamp and frame.
@@ -100,7 +100,7 @@ impl Marker {
     pub const ADD: i32 = 0;
 }
 
-/// `visualization_msgs/msg/MarkerArray` (Jazzy and later).
+/// `visualization_msgs/msg/MarkerArray`.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct MarkerArray {
     /// The markers.
@@ -111,82 +111,4 @@ impl RosType for MarkerArray {
     const NAME: &'static str = "visualization_msgs/msg/MarkerArray";
     const HASH: &'static str =
         "RIHS01_86cb8800b6fb05b5eff1abd7a56f62a5641d3ae9a1c29e78e67e704f1d067dcf";
-}
-
-/// Humble's `visualization_msgs/msg/Marker`: no texture, uv coordinates or mesh file.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct HumbleMarker {
-    /// Stamp and frame.
-    pub header: Header,
-    /// Namespace.
-    pub ns: String,
-    /// Id within `ns`.
-    pub id: i32,
-    /// Type.
-    #[serde(rename = "type")]
-    pub kind: i32,
-    /// Action.
-    pub action: i32,
-    /// Pose.
-    pub pose: Pose,
-    /// Scale.
-    pub scale: Vector3,
-    /// Colour.
-    pub color: ColorRgba,
-    /// Lifetime.
-    pub lifetime: Duration,
-    /// Re-transform every frame.
-    pub frame_locked: bool,
-    /// The points.
-    pub points: Vec<Point>,
-    /// Per-point colours.
-    pub colors: Vec<ColorRgba>,
-    /// Text.
-    pub text: String,
-    /// Mesh resource.
-    pub mesh_resource: String,
-    /// Mesh materials.
-    pub mesh_use_embedded_materials: bool,
-}
-
-impl From<Marker> for HumbleMarker {
-    fn from(m: Marker) -> Self {
-        Self {
-            header: m.header,
-            ns: m.ns,
-            id: m.id,
-            kind: m.kind,
-            action: m.action,
-            pose: m.pose,
-            scale: m.scale,
-            color: m.color,
-            lifetime: m.lifetime,
-            frame_locked: m.frame_locked,
-            points: m.points,
-            colors: m.colors,
-            text: m.text,
-            mesh_resource: m.mesh_resource,
-            mesh_use_embedded_materials: m.mesh_use_embedded_materials,
-        }
-    }
-}
-
-/// Humble's `visualization_msgs/msg/MarkerArray`.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct HumbleMarkerArray {
-    /// The markers.
-    pub markers: Vec<HumbleMarker>,
-}
-
-impl From<MarkerArray> for HumbleMarkerArray {
-    fn from(a: MarkerArray) -> Self {
-        Self {
-            markers: a.markers.into_iter().map(HumbleMarker::from).collect(),
-        }
-    }
-}
-
-impl RosType for HumbleMarkerArray {
-    const NAME: &'static str = MarkerArray::NAME;
-    const HASH: &'static str = MarkerArray::HASH;
 }

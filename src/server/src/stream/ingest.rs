@@ -14,7 +14,7 @@ use crate::error::ServeError;
 use crate::queue::{BatchQueue, Popped};
 use crate::stream::counters::{StreamCounters, add};
 use crate::stream::outbox::Outbox;
-use crate::stream::request::StreamRequest;
+use crate::stream::request::{StreamReply, StreamRequest};
 use crate::stream::sink::{ForecastSink, Submitted};
 use crate::stream::table::{Due, StreamTable};
 
@@ -103,10 +103,13 @@ impl Ingest<'_> {
     /// Hands the forecast `due` of `raw`'s stream to the predict queue, in place of the
     /// stream's waiting one (counted as dropped); a refused one was published as an error.
     fn queue_forecast(&self, raw: RawFrame, due: Due) {
-        let model = due.model.clone();
-        let request =
-            StreamRequest::new(raw.stream, due, raw.codec, raw.arrived, self.outbox.clone());
-        if self.sink.submit(request, model) == Submitted::ReplacedStale {
+        let reply = StreamReply {
+            stream: raw.stream.clone(),
+            codec: raw.codec,
+            outbox: self.outbox.clone(),
+        };
+        let request = StreamRequest::new(raw.stream, due.snapshot, raw.arrived, Box::new(reply));
+        if self.sink.submit(request, due.model) == Submitted::ReplacedStale {
             add(&self.counters.forecasts_dropped, 1);
         }
     }

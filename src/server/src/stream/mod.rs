@@ -45,8 +45,10 @@ use tracing::{error, warn};
 use zenoh::pubsub::Subscriber;
 use zenoh::sample::Sample;
 
-pub use request::StreamRequest;
+pub use error::StreamError;
+pub use request::{Reply, StreamRequest};
 pub use sink::{ForecastSink, Submitted};
+pub use table::StreamTable;
 
 use crate::config::ServeConfig;
 use crate::queue::BatchQueue;

@@ -1,6 +1,6 @@
-//! `StreamRequest`: a stream's due forecast as a request of the worker pool, so a stream
-//! forecast takes the very path a predict query takes (the same queue, batches, deadline check,
-//! errors and counters) and is published on the stream's keys when answered.
+//! `StreamRequest`: a forecast that a history made due (a stream's frame, a ROS 2 message), as a
+//! request of the worker pool, so it takes the very path a predict query takes (the same queue,
+//! batches, deadline check, errors and counters). Where its answer goes is its [`Reply`].
 
 use std::time::Instant;
 
@@ -9,37 +9,41 @@ use neurosym_proto::{Codec, Forecast, Snapshot};
 use crate::config::Limits;
 use crate::error::ServeError;
 use crate::stream::outbox::Outbox;
-use crate::stream::table::Due;
 use crate::worker::Request;
 
-/// One due forecast of a stream, waiting in the predict queue.
+/// Where a history's forecast is published.
+pub trait Reply: Send + std::fmt::Debug {
+    /// Publishes the forecast of input that arrived at `arrived`.
+    fn forecast(self: Box<Self>, forecast: Forecast, arrived: Instant);
+    /// Publishes why there is no forecast.
+    fn error(self: Box<Self>, request_id: &str, err: ServeError);
+}
+
+/// One due forecast, waiting in the predict queue.
 #[derive(Debug)]
 pub struct StreamRequest {
-    /// The stream, from the frame's key.
-    pub stream: String,
-    /// The snapshot the stream's history made; taken by the worker.
+    /// Its key for "latest per key": a newer forecast of the same key replaces it.
+    pub key: String,
+    /// The snapshot the history made; taken by the worker.
     snapshot: Option<Snapshot>,
-    /// The frame's codec, and of what is published for it.
-    codec: Codec,
-    /// When the frame arrived.
+    /// When its input arrived.
     arrived: Instant,
-    /// Where the answer is published.
-    outbox: Outbox,
+    /// Where the answer goes.
+    reply: Box<dyn Reply>,
 }
 
 impl StreamRequest {
-    /// The request of `due`, from a frame of `stream` that arrived at `arrived` in `codec`.
-    pub fn new(stream: String, due: Due, codec: Codec, arrived: Instant, outbox: Outbox) -> Self {
+    /// The request of `snapshot` under `key`, from input that arrived at `arrived`.
+    pub fn new(key: String, snapshot: Snapshot, arrived: Instant, reply: Box<dyn Reply>) -> Self {
         Self {
-            stream,
-            snapshot: Some(due.snapshot),
-            codec,
+            key,
+            snapshot: Some(snapshot),
             arrived,
-            outbox,
+            reply,
         }
     }
 
-    /// Publishes `err` for this frame without a forecast (queue full, shutting down).
+    /// Publishes `err` without a forecast (queue full, shutting down).
     pub fn refuse(self, err: ServeError) {
         let request_id = self
             .snapshot
@@ -50,8 +54,8 @@ impl StreamRequest {
 }
 
 impl Request for StreamRequest {
-    /// The stream's snapshot (validated when its frame was ingested; the worker checks it again
-    /// as it checks every request).
+    /// The history's snapshot (validated when its input was ingested; the worker checks it
+    /// again as it checks every request).
     fn snapshot(&mut self, _limits: &Limits) -> Result<Snapshot, ServeError> {
         self.snapshot
             .take()
@@ -62,15 +66,33 @@ impl Request for StreamRequest {
         self.arrived
     }
 
-    /// Publishes the forecast on `neurosym/v1/forecast/<stream>`, or the error on its error key.
     fn answer(self, request_id: &str, result: Result<Forecast, ServeError>) {
         match result {
-            Ok(forecast) => self
-                .outbox
-                .forecast(&self.stream, self.codec, forecast, self.arrived),
-            Err(e) => self
-                .outbox
-                .forecast_error(&self.stream, self.codec, request_id, &e.into()),
+            Ok(forecast) => self.reply.forecast(forecast, self.arrived),
+            Err(e) => self.reply.error(request_id, e),
         }
+    }
+}
+
+/// A stream's reply: `neurosym/v1/forecast/<stream>`, or its error key, in the frame's codec.
+#[derive(Debug)]
+pub struct StreamReply {
+    /// The stream.
+    pub stream: String,
+    /// The frame's codec.
+    pub codec: Codec,
+    /// The publisher.
+    pub outbox: Outbox,
+}
+
+impl Reply for StreamReply {
+    fn forecast(self: Box<Self>, forecast: Forecast, arrived: Instant) {
+        self.outbox
+            .forecast(&self.stream, self.codec, forecast, arrived);
+    }
+
+    fn error(self: Box<Self>, request_id: &str, err: ServeError) {
+        self.outbox
+            .forecast_error(&self.stream, self.codec, request_id, &err.into());
     }
 }

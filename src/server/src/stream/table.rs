@@ -166,6 +166,10 @@ impl StreamTable {
                     points: VecDeque::new(),
                     last_seen: frame.stamp,
                 });
+            if frame.stamp - track.last_seen > timeout {
+                // Back after its timeout, before a frame without it dropped it: a new history.
+                track.points.clear();
+            }
             track.kind = agent.kind;
             track.last_seen = frame.stamp;
             track.points.push_back(StampedPoint {
@@ -362,6 +366,19 @@ mod tests {
         }
         assert_eq!((t.streams(), t.agents()), (1, 1));
         assert!(t.memory() > 0);
+    }
+
+    #[test]
+    fn an_agent_back_after_its_timeout_starts_a_new_history() {
+        let mut t = table(|c| c.agent_timeout_s = 1.0);
+        let now = Instant::now();
+        t.ingest("s", &frame(0, 10.0, &[("a", 0.0)]), now).unwrap();
+        t.ingest("s", &frame(1, 10.4, &[("a", 0.4)]), now).unwrap();
+        // No frame at all for 2 s, then `a` again: its old points are not its history.
+        let out = t.ingest("s", &frame(2, 12.4, &[("a", 9.0)]), now).unwrap();
+        let history = &out.due.unwrap().snapshot.agents[0].history;
+        assert_eq!(history.len(), 1);
+        assert_eq!(history[0].x, 9.0);
     }
 
     #[test]

@@ -1,0 +1,223 @@
+//! `Ros2Config`: the `[ros2]` table of the service configuration (the ROS 2 interface over
+//! rmw_zenoh's wire format; docs/ros2.md).
+
+use neurosym_ros2::qos::Qos;
+use neurosym_ros2::{Distro, name};
+use serde::{Deserialize, Serialize};
+
+use crate::config_error::ConfigError;
+
+/// Most paths per person a `PredictedObject` carries here (Autoware's PredictedPath list).
+pub const MAX_PATHS: u32 = 10;
+
+/// Settings of the ROS 2 interface. Off by default; every field has a default. Histories,
+/// their limits and expiry are the streaming mode's (`[stream]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Ros2Config {
+    /// Be a ROS 2 node at all.
+    pub enabled: bool,
+    /// The robot's distro: `humble` (no type hashes in keys), `jazzy` or `kilted`.
+    pub distro: Distro,
+    /// `ROS_DOMAIN_ID`.
+    pub domain_id: u32,
+    /// The node's namespace; relative topic names resolve in it.
+    pub namespace: String,
+    /// The node's name (`ros2 node list`).
+    pub node_name: String,
+    /// Autoware `TrackedObjects` in; `""` subscribes to none.
+    pub tracked_objects_topic: String,
+    /// `people_msgs/People` in; `""` subscribes to none.
+    pub people_topic: String,
+    /// Autoware `PredictedObjects` out, one message per forecast.
+    pub predicted_objects_topic: String,
+    /// `visualization_msgs/MarkerArray` out (a line strip per path, for RViz); `""` publishes
+    /// none.
+    pub markers_topic: String,
+    /// Classification labels taken as people from `TrackedObjects` (7 is `PEDESTRIAN`); an
+    /// object is taken when its most probable label is one of them.
+    pub labels: Vec<u8>,
+    /// The model to forecast with (a name or `default`).
+    pub model: String,
+    /// Paths per person, each with its confidence (1..=10).
+    pub paths: u32,
+    /// The seed of every forecast's draws; unset, each forecast draws a fresh one (as a
+    /// predict query without `seed` does). Set it to make replays reproducible.
+    pub seed: Option<u64>,
+    /// A track whose position moved further than this between two messages starts a new
+    /// history (a reused id, a tracker's swap), metres.
+    pub jump_distance_m: f64,
+    /// Least time between two forecasts of a topic (message stamps), seconds; 0 forecasts
+    /// every message.
+    pub forecast_interval_s: f64,
+    /// How long RViz shows a marker, seconds, so stale paths vanish.
+    pub marker_lifetime_s: f64,
+    /// The QoS of every publisher and subscription (reliable, keep-last 10 by default;
+    /// durability is volatile).
+    pub qos: Qos,
+    /// Least seconds between two log lines of one cause of bad input.
+    pub log_interval_s: f64,
+}
+
+impl Default for Ros2Config {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            distro: Distro::Jazzy,
+            domain_id: 0,
+            namespace: "/".into(),
+            node_name: "neurosym".into(),
+            tracked_objects_topic: "/perception/object_recognition/tracking/objects".into(),
+            people_topic: "/people".into(),
+            predicted_objects_topic: "/neurosym/predicted_objects".into(),
+            markers_topic: "/neurosym/markers".into(),
+            labels: vec![7],
+            model: "default".into(),
+            paths: 6,
+            seed: None,
+            jump_distance_m: 2.0,
+            forecast_interval_s: 0.0,
+            marker_lifetime_s: 0.5,
+            qos: Qos::default(),
+            log_interval_s: 10.0,
+        }
+    }
+}
+
+/// The resolved names of the interface's topics (`None`: not used).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Topics {
+    /// `TrackedObjects` in.
+    pub tracked: Option<String>,
+    /// `People` in.
+    pub people: Option<String>,
+    /// `PredictedObjects` out.
+    pub predicted: String,
+    /// `MarkerArray` out.
+    pub markers: Option<String>,
+}
+
+fn invalid(key: &'static str, value: impl ToString, reason: &'static str) -> ConfigError {
+    ConfigError::Invalid {
+        key,
+        value: value.to_string(),
+        reason,
+    }
+}
+
+impl Ros2Config {
+    /// The topics resolved in the namespace, or the setting that names no valid topic.
+    pub fn topics(&self) -> Result<Topics, ConfigError> {
+        let ns = name::namespace(&self.namespace)
+            .map_err(|_| invalid("ros2.namespace", &self.namespace, "must be a ROS namespace"))?;
+        let resolve = |key: &'static str, topic: &str| {
+            name::resolve(&ns, topic)
+                .map_err(|_| invalid(key, topic, "must be a ROS topic name (docs/ros2.md)"))
+        };
+        let optional = |key, topic: &str| -> Result<Option<String>, ConfigError> {
+            if topic.is_empty() {
+                Ok(None)
+            } else {
+                resolve(key, topic).map(Some)
+            }
+        };
+        Ok(Topics {
+            tracked: optional("ros2.tracked_objects_topic", &self.tracked_objects_topic)?,
+            people: optional("ros2.people_topic", &self.people_topic)?,
+            predicted: resolve(
+                "ros2.predicted_objects_topic",
+                &self.predicted_objects_topic,
+            )?,
+            markers: optional("ros2.markers_topic", &self.markers_topic)?,
+        })
+    }
+
+    /// Checks every value's domain.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let topics = self.topics()?;
+        if topics.tracked.is_none() && topics.people.is_none() {
+            return Err(invalid(
+                "ros2.tracked_objects_topic",
+                "\"\"",
+                "and ros2.people_topic are both empty: the node would read nothing",
+            ));
+        }
+        name::node_name(&self.node_name).map_err(|_| {
+            invalid(
+                "ros2.node_name",
+                &self.node_name,
+                "must be one ROS name token",
+            )
+        })?;
+        if !(1..=MAX_PATHS).contains(&self.paths) {
+            return Err(invalid("ros2.paths", self.paths, "must be 1..=10"));
+        }
+        if !neurosym_proto::keys::valid_model_name(&self.model) {
+            return Err(invalid("ros2.model", &self.model, "must be a model name"));
+        }
+        let positive = |key, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(invalid(key, v, "must be a finite number > 0"))
+            }
+        };
+        positive("ros2.jump_distance_m", self.jump_distance_m)?;
+        positive("ros2.marker_lifetime_s", self.marker_lifetime_s)?;
+        positive("ros2.log_interval_s", self.log_interval_s)?;
+        if !(self.forecast_interval_s.is_finite() && self.forecast_interval_s >= 0.0) {
+            return Err(invalid(
+                "ros2.forecast_interval_s",
+                self.forecast_interval_s,
+                "must be a finite number >= 0",
+            ));
+        }
+        if self.qos.depth == 0 {
+            return Err(invalid("ros2.qos.depth", 0, "must be at least 1"));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_resolve() -> Result<(), Box<dyn std::error::Error>> {
+        let cfg = Ros2Config::default();
+        cfg.validate()?;
+        assert!(!cfg.enabled);
+        let cfg: Ros2Config = toml::from_str(
+            "namespace = \"/robot1\"\npeople_topic = \"people\"\ntracked_objects_topic = \"\"\n",
+        )?;
+        cfg.validate()?;
+        let topics = cfg.topics()?;
+        assert_eq!(topics.people.as_deref(), Some("/robot1/people"));
+        assert_eq!(topics.tracked, None);
+        Ok(())
+    }
+
+    #[test]
+    fn bad_values_name_their_key() -> Result<(), Box<dyn std::error::Error>> {
+        for (text, key) in [
+            ("paths = 11\n", "ros2.paths"),
+            ("people_topic = \"a//b\"\n", "ros2.people_topic"),
+            ("node_name = \"a/b\"\n", "ros2.node_name"),
+            ("jump_distance_m = 0.0\n", "ros2.jump_distance_m"),
+            (
+                "people_topic = \"\"\ntracked_objects_topic = \"\"\n",
+                "ros2.tracked_objects_topic",
+            ),
+        ] {
+            let cfg: Ros2Config = toml::from_str(text)?;
+            let err = cfg.validate().expect_err(text).to_string();
+            assert!(err.contains(key), "{text}: {err}");
+        }
+        assert!(toml::from_str::<Ros2Config>("distro = \"iron\"\n").is_err());
+        assert!(
+            toml::from_str::<Ros2Config>("qos = { durability = \"transient_local\" }\n").is_err()
+        );
+        Ok(())
+    }
+}

@@ -1,0 +1,341 @@
+//! The ROS 2 interface against an independent rmw_zenoh node: `tests/ros2/rmw_node.py` (rosbags
+//! for CDR and type hashes, eclipse-zenoh for the transport and the attachment, nothing shared
+//! with the server) publishes tracked people as a ROS 2 node would and decodes what comes back.
+
+use std::collections::HashMap;
+
+use neurosym_client::cli::stream::replay_frames;
+use neurosym_e2e::python::{ensure_modules, python};
+use neurosym_e2e::{
+    TestServer, install_reference, sgan_pooling_file, start_server, test_config, within,
+    zara1_test_rows,
+};
+use neurosym_proto::{AgentTrack, Codec, Forecast, Observation, Snapshot, StampedPoint};
+use neurosym_ros2::RosType;
+use neurosym_ros2::msg::builtin::Time;
+use neurosym_ros2::msg::people::People;
+use neurosym_ros2::msg::perception::Uuid;
+use neurosym_ros2::msg::predicted::PredictedObjects;
+use neurosym_ros2::msg::tracked::TrackedObjects;
+use neurosym_ros2::msg::visualization::MarkerArray;
+use neurosym_server::ServeConfig;
+use serde_json::{Value, json};
+
+type TestResult = anyhow::Result<()>;
+
+const CLIENT: &str = "tests/ros2/rmw_node.py";
+const REQUIREMENTS: &str = "tests/ros2/requirements.txt";
+
+/// Runs the client's subcommand `args` against `server`; its stdout lines as JSON, and its
+/// stderr.
+async fn client(server: &TestServer, args: &[&str]) -> anyhow::Result<(Vec<Value>, String)> {
+    ensure_modules("rosbags, zenoh", REQUIREMENTS).await?;
+    let mut argv: Vec<String> = vec![CLIENT.into(), args[0].into()];
+    argv.extend(["--connect".into(), server.endpoint.clone()]);
+    argv.extend(args[1..].iter().map(|s| s.to_string()));
+    let out = within("the ROS 2 client", python(argv)).await??;
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    anyhow::ensure!(out.status.success(), "the client failed: {stderr}");
+    let lines = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .filter(|l| l.starts_with('{'))
+        .map(serde_json::from_str)
+        .collect::<Result<_, _>>()?;
+    Ok((lines, stderr))
+}
+
+/// A server with the released SGAN (ZARA1) as `zara1` and the ROS 2 interface on.
+async fn ros2_server(
+    tweak: impl FnOnce(&mut ServeConfig),
+) -> anyhow::Result<(TestServer, tempfile::TempDir)> {
+    let dir = tempfile::tempdir()?;
+    install_reference(dir.path(), "zara1", &sgan_pooling_file())?;
+    let mut cfg = test_config(dir.path());
+    cfg.ros2.enabled = true;
+    cfg.ros2.model = "zara1".into();
+    cfg.ros2.paths = 3;
+    cfg.ros2.seed = Some(7);
+    tweak(&mut cfg);
+    Ok((start_server(cfg).await?, dir))
+}
+
+/// A message stamp as the server reads it back: nanoseconds on the wire.
+fn wire_stamp(stamp: f64) -> f64 {
+    let ns = (stamp * 1e9).round() as i64;
+    Time {
+        sec: (ns / 1_000_000_000) as i32,
+        nanosec: (ns % 1_000_000_000) as u32,
+    }
+    .seconds()
+}
+
+/// The client's frames file for `frames`, as `kind` messages (`tracked` ids are UUID hex).
+fn frames_file(frames: &[Observation], kind: &str) -> anyhow::Result<tempfile::NamedTempFile> {
+    let json: Vec<Value> = frames
+        .iter()
+        .map(|f| {
+            let objects: Vec<Value> = f
+                .agents
+                .iter()
+                .map(|a| json!({"id": a.id, "x": a.x, "y": a.y}))
+                .collect();
+            json!({"stamp": f.stamp, "frame_id": f.frame_id, "type": kind, "objects": objects})
+        })
+        .collect();
+    let file = tempfile::NamedTempFile::new()?;
+    std::fs::write(file.path(), serde_json::to_vec(&json)?)?;
+    Ok(file)
+}
+
+/// The predict snapshot of frame `i`'s history (every point of frames `0..=i`).
+fn window(frames: &[Observation], i: usize) -> Snapshot {
+    let now = &frames[i];
+    let agents = now
+        .agents
+        .iter()
+        .map(|a| AgentTrack {
+            id: a.id.clone(),
+            kind: a.kind,
+            history: frames[..=i]
+                .iter()
+                .filter_map(|f| {
+                    let b = f.agents.iter().find(|b| b.id == a.id)?;
+                    Some(StampedPoint {
+                        t: wire_stamp(f.stamp),
+                        x: b.x,
+                        y: b.y,
+                    })
+                })
+                .collect(),
+        })
+        .collect();
+    let mut s = Snapshot::new("window", wire_stamp(now.stamp), &now.frame_id, agents);
+    s.options.modes = Some(3);
+    s.options.seed = Some(7);
+    s
+}
+
+fn of_type<'a>(lines: &'a [Value], kind: &str) -> Vec<&'a Value> {
+    lines.iter().filter(|l| l["type"] == kind).collect()
+}
+
+/// Checks one received `PredictedObjects` against the predict answer of the same points.
+fn assert_same_paths(msg: &Value, asked: &Forecast, frame: usize) {
+    let objects = msg["objects"].as_array().unwrap();
+    assert_eq!(objects.len(), asked.agents.len(), "frame {frame}");
+    for (object, agent) in objects.iter().zip(&asked.agents) {
+        assert_eq!(object["object_id"]["uuid"], agent.id, "frame {frame}");
+        let paths = object["kinematics"]["predicted_paths"].as_array().unwrap();
+        assert_eq!(paths.len(), agent.modes.len(), "frame {frame}");
+        for (path, mode) in paths.iter().zip(&agent.modes) {
+            assert_eq!(
+                path["confidence"].as_f64().unwrap() as f32,
+                mode.confidence as f32
+            );
+            let poses = path["path"].as_array().unwrap();
+            assert_eq!(
+                poses.len(),
+                mode.path.len() + 1,
+                "the path starts at the person"
+            );
+            for (pose, point) in poses[1..].iter().zip(&mode.path) {
+                let p = &pose["position"];
+                assert_eq!([p["x"].as_f64().unwrap(), p["y"].as_f64().unwrap()], *point);
+            }
+            assert_eq!(path["time_step"], json!({"sec": 0, "nanosec": 400_000_000}));
+        }
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_independent_client_computes_the_type_hashes_the_keys_carry() -> TestResult {
+    ensure_modules("rosbags, zenoh", REQUIREMENTS).await?;
+    let out = python(vec![CLIENT.into(), "hashes".into()]).await?;
+    anyhow::ensure!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let hashes: HashMap<String, String> = serde_json::from_slice(&out.stdout)?;
+    for (name, hash) in [
+        (TrackedObjects::NAME, TrackedObjects::HASH),
+        (People::NAME, People::HASH),
+        (PredictedObjects::NAME, PredictedObjects::HASH),
+        (MarkerArray::NAME, MarkerArray::HASH),
+    ] {
+        assert_eq!(hashes.get(name).map(String::as_str), Some(hash), "{name}");
+    }
+    Ok(())
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_replayed_test_sequence_gets_the_predict_answer_as_predicted_paths() -> TestResult {
+    let (server, _dir) = ros2_server(|c| {
+        c.stream.history_s = 100.0;
+        c.stream.agent_timeout_s = 100.0;
+    })
+    .await?;
+    let mut frames = replay_frames(
+        &zara1_test_rows()?,
+        25.0,
+        None,
+        Some(12),
+        "zara1",
+        &Default::default(),
+    );
+    for f in &mut frames {
+        for a in &mut f.agents {
+            a.id = format!("{:032x}", a.id.parse::<u64>()?);
+        }
+    }
+    let file = frames_file(&frames, "tracked")?;
+    let path = file.path().to_string_lossy().into_owned();
+    let (lines, _) = client(
+        &server,
+        &[
+            "run",
+            "--frames",
+            &path,
+            "--expect",
+            "24",
+            "--linger-s",
+            "10",
+        ],
+    )
+    .await?;
+    let predicted = of_type(&lines, "PredictedObjects");
+    let markers = of_type(&lines, "MarkerArray");
+    assert_eq!((predicted.len(), markers.len()), (12, 12));
+    let gid = &predicted[0]["attachment"]["gid"];
+    for (i, line) in predicted.iter().enumerate() {
+        let msg = &line["msg"];
+        let at = &line["attachment"];
+        assert_eq!(at["seq"], json!(i + 1), "sequence numbers count from 1");
+        assert_eq!(&at["gid"], gid);
+        assert_eq!(msg["header"]["frame_id"], frames[i].frame_id);
+        let stamp = &msg["header"]["stamp"];
+        let sent = wire_stamp(frames[i].stamp);
+        let got = Time {
+            sec: stamp["sec"].as_i64().unwrap() as i32,
+            nanosec: stamp["nanosec"].as_u64().unwrap() as u32,
+        };
+        assert_eq!(got.seconds(), sent, "the input's stamp");
+        let asked = server
+            .predict("zara1", &window(&frames, i), Codec::Bincode)
+            .await?
+            .map_err(|e| anyhow::anyhow!("frame {i}: {e}"))?;
+        assert_same_paths(msg, &asked, i);
+        let strips = markers[i]["msg"]["markers"].as_array().unwrap();
+        let paths: usize = asked.agents.iter().map(|a| a.modes.len()).sum();
+        assert_eq!(strips.len(), paths, "a line strip per path");
+        assert!(
+            strips
+                .iter()
+                .all(|m| m["type"] == 4 && m["lifetime"]["nanosec"] == 500_000_000)
+        );
+    }
+    let s = server.stats().await?.ros2;
+    assert!(s.enabled);
+    assert_eq!((s.messages.received, s.messages.accepted), (12, 12));
+    assert_eq!(
+        (s.forecasts.ok, s.forecasts_dropped, s.latency_us.count),
+        (12, 0, 12)
+    );
+    server.stop().await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn people_on_humble_keys_and_the_node_in_the_ros_graph() -> TestResult {
+    let (server, _dir) = ros2_server(|c| {
+        c.ros2.distro = neurosym_ros2::Distro::Humble;
+        c.ros2.domain_id = 3;
+        c.ros2.namespace = "/robot1".into();
+        c.ros2.people_topic = "people".into();
+        c.ros2.tracked_objects_topic = String::new();
+    })
+    .await?;
+    ensure_modules("rosbags, zenoh", REQUIREMENTS).await?;
+    let out = python(vec![
+        CLIENT.into(),
+        "graph".into(),
+        "--connect".into(),
+        server.endpoint.clone(),
+        "--domain".into(),
+        "3".into(),
+    ])
+    .await?;
+    let tokens = String::from_utf8_lossy(&out.stdout).into_owned();
+    let zid = &server.zid;
+    let root = format!("@ros2_lv/3/{zid}/0");
+    for want in [
+        format!("{root}/0/NN/%/%robot1/neurosym"),
+        format!(
+            "{root}/1/MS/%/%robot1/neurosym/%robot1%people/people_msgs::msg::dds_::People_/TypeHashNotSupported/::,10:,:,:,,"
+        ),
+        format!(
+            "{root}/2/MP/%/%robot1/neurosym/%neurosym%predicted_objects/autoware_perception_msgs::msg::dds_::PredictedObjects_/TypeHashNotSupported/::,10:,:,:,,"
+        ),
+        format!(
+            "{root}/3/MP/%/%robot1/neurosym/%neurosym%markers/visualization_msgs::msg::dds_::MarkerArray_/TypeHashNotSupported/::,10:,:,:,,"
+        ),
+    ] {
+        assert!(tokens.lines().any(|l| l == want), "{want} not in\n{tokens}");
+    }
+    let frames: Vec<Observation> = (0..6)
+        .map(|i| {
+            let t = f64::from(i);
+            serde_json::from_value(json!({
+                "stamp": 100.0 + 0.4 * t, "frame_id": "odom",
+                "agents": [{"id": "alice", "x": 0.5 * t, "y": 0.0}, {"id": "bob", "x": 5.0, "y": 0.4 * t}]
+            }))
+            .unwrap()
+        })
+        .collect();
+    let file = frames_file(&frames, "people")?;
+    let path = file.path().to_string_lossy().into_owned();
+    let (lines, _) = client(
+        &server,
+        &[
+            "run",
+            "--frames",
+            &path,
+            "--expect",
+            "12",
+            "--distro",
+            "humble",
+            "--domain",
+            "3",
+            "--namespace",
+            "/robot1",
+            "--people-topic",
+            "people",
+            "--linger-s",
+            "10",
+        ],
+    )
+    .await?;
+    let predicted = of_type(&lines, "PredictedObjects");
+    assert_eq!(predicted.len(), 6);
+    assert!(
+        predicted[0]["key"]
+            .as_str()
+            .unwrap()
+            .ends_with("/TypeHashNotSupported")
+    );
+    let last = &predicted[5]["msg"];
+    let objects = last["objects"].as_array().unwrap();
+    let hex = |name: &str| Uuid::from_name(name).hex();
+    assert_eq!(objects[0]["object_id"]["uuid"], hex("alice"));
+    assert_eq!(objects[1]["object_id"]["uuid"], hex("bob"));
+    for object in objects {
+        let paths = object["kinematics"]["predicted_paths"].as_array().unwrap();
+        assert!((1..=3).contains(&paths.len()));
+        let total: f64 = paths
+            .iter()
+            .map(|p| p["confidence"].as_f64().unwrap())
+            .sum();
+        assert!((total - 1.0).abs() < 1e-5, "confidences sum to 1: {total}");
+        assert_eq!(object["classification"][0]["label"], 7);
+    }
+    server.stop().await
+}
