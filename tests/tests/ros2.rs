@@ -339,3 +339,162 @@ async fn people_on_humble_keys_and_the_node_in_the_ros_graph() -> TestResult {
     }
     server.stop().await
 }
+
+/// A `tracked` frame with `objects` written by hand (JSON `NaN` is what Python's reader takes).
+fn tracked_frame(stamp: f64, frame_id: &str, objects: &[(&str, &str, u8)]) -> String {
+    let objects: Vec<String> = objects
+        .iter()
+        .map(|(id, x, label)| format!(r#"{{"id": "{id}", "x": {x}, "y": 0.0, "label": {label}}}"#))
+        .collect();
+    format!(
+        r#"{{"stamp": {stamp}, "frame_id": "{frame_id}", "type": "tracked", "objects": [{}]}}"#,
+        objects.join(", ")
+    )
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn bad_input_is_counted_and_never_stalls_the_service() -> TestResult {
+    let (server, _dir) = ros2_server(|c| c.ros2.model = "cv".into()).await?;
+    let (a, d) = ("a".repeat(32), "d".repeat(32));
+    let frames = [
+        // A pedestrian, a car (ignored), an undefined label, a NaN position, A again.
+        tracked_frame(
+            10.0,
+            "map",
+            &[
+                (&a, "0.0", 7),
+                (&"b".repeat(32), "1.0", 1),
+                (&"c".repeat(32), "2.0", 42),
+                (&d, "NaN", 7),
+                (&a, "0.1", 7),
+            ],
+        ),
+        tracked_frame(10.4, "map", &[(&a, "0.4", 7)]),
+        // Backwards in time.
+        tracked_frame(10.2, "map", &[(&a, "0.2", 7)]),
+        // A's id reused by someone 9 m away: a new history.
+        tracked_frame(10.8, "map", &[(&a, "9.0", 7)]),
+        // Another frame.
+        tracked_frame(11.2, "base_link", &[(&a, "9.4", 7)]),
+    ];
+    let file = tempfile::NamedTempFile::new()?;
+    std::fs::write(file.path(), format!("[{}]", frames.join(",\n")))?;
+    let path = file.path().to_string_lossy().into_owned();
+    let (lines, _) = client(
+        &server,
+        &["run", "--frames", &path, "--expect", "6", "--linger-s", "5"],
+    )
+    .await?;
+    let predicted = of_type(&lines, "PredictedObjects");
+    assert_eq!(predicted.len(), 3, "frames 0, 1 and 3 are forecast");
+    for p in &predicted {
+        let objects = p["msg"]["objects"].as_array().unwrap();
+        assert_eq!(objects.len(), 1);
+        assert_eq!(objects[0]["object_id"]["uuid"], a.as_str());
+    }
+    // Not CDR on the tracked topic; a std_msgs/String on the people topic.
+    let tracked = neurosym_ros2::key::topic_key::<TrackedObjects>(
+        0,
+        "/perception/object_recognition/tracking/objects",
+        neurosym_ros2::Distro::Jazzy,
+    );
+    let wrong = "0/people/std_msgs::msg::dds_::String_/RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18";
+    for (key, hex) in [
+        (tracked.as_str(), "0001000007"),
+        (wrong, "000100000300000068690000"),
+    ] {
+        client(
+            &server,
+            &["raw", "--key", key, "--hex", hex, "--settle-s", "0.5"],
+        )
+        .await?;
+    }
+    let s = neurosym_e2e::eventually("the bad input counted", || async {
+        let s = server.stats().await?.ros2;
+        Ok((s.messages.received == 7).then_some(s))
+    })
+    .await?;
+    let m = s.messages;
+    assert_eq!(
+        (
+            m.accepted,
+            m.bad_cdr,
+            m.wrong_type,
+            m.out_of_order,
+            m.frame_changed
+        ),
+        (3, 1, 1, 1, 1)
+    );
+    let o = s.objects;
+    assert_eq!(
+        (
+            o.taken,
+            o.ignored,
+            o.unknown_label,
+            o.bad_value,
+            o.restarted
+        ),
+        (3, 1, 1, 2, 1)
+    );
+    assert_eq!(s.forecasts.ok, 3);
+    // Predict still answers, and /metrics-style counters name every cause.
+    let scene = neurosym_e2e::crowd("after-bad-input", 3);
+    server
+        .predict("cv", &scene, Codec::Json)
+        .await?
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    server.stop().await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_flood_is_bounded_and_every_message_is_accounted_for() -> TestResult {
+    let (server, _dir) = ros2_server(|c| {
+        c.ros2.model = "cv".into();
+        c.stream.inbox_capacity = std::num::NonZeroUsize::new(2).unwrap();
+    })
+    .await?;
+    let frames: Vec<Observation> = (0..400)
+        .map(|i| {
+            let t = f64::from(i);
+            serde_json::from_value(json!({
+                "stamp": 0.05 * t, "frame_id": "map",
+                "agents": (0..20).map(|k| json!({"id": format!("p{k}"), "x": 0.05 * t, "y": f64::from(k)})).collect::<Vec<_>>()
+            }))
+            .unwrap()
+        })
+        .collect();
+    let file = frames_file(&frames, "people")?;
+    let path = file.path().to_string_lossy().into_owned();
+    let args = [
+        "run",
+        "--frames",
+        &path,
+        "--rate-hz",
+        "0",
+        "--linger-s",
+        "3",
+    ];
+    let flood = client(&server, &args);
+    let scene = neurosym_e2e::crowd("during-the-flood", 5);
+    let (flooded, asked) = tokio::join!(flood, server.predict("cv", &scene, Codec::Json));
+    let (lines, _) = flooded?;
+    asked?.map_err(|e| anyhow::anyhow!("predict during the flood: {e}"))?;
+    let s = server.stats().await?.ros2;
+    let m = s.messages;
+    // Published as fast as Python can, with zenoh's default congestion control (drop, as a ROS
+    // keep-last publisher): the transport may drop a few before the server sees them.
+    assert!(m.received >= 380, "{m:?}");
+    assert_eq!(m.accepted + m.dropped, m.received, "{m:?}");
+    // Every accepted message was forecast, superseded by a newer one, or failed by code.
+    let f = s.forecasts;
+    assert_eq!(f.total() + s.forecasts_dropped, m.accepted, "{s:?}");
+    // Keep-last publishers drop under congestion too (rmw_zenoh's rule), so the flooding client
+    // may miss a few of what was published.
+    let got = of_type(&lines, "PredictedObjects").len() as u64;
+    assert!(
+        got >= 1 && got <= f.ok,
+        "received {got} of {} published",
+        f.ok
+    );
+    server.stop().await
+}

@@ -142,7 +142,7 @@ pub fn markers(predicted: &PredictedObjects, lifetime_s: f64) -> MarkerArray {
 
 #[cfg(test)]
 mod tests {
-    use neurosym_proto::{AgentForecast, PathMode};
+    use neurosym_proto::{AgentForecast, ModelRef, PathMode};
     use neurosym_ros2::msg::geometry::PoseWithCovariance;
     use neurosym_ros2::msg::perception::Uuid;
 
@@ -172,12 +172,22 @@ mod tests {
             },
             people: vec![("t~1".into(), person(1.0))],
         };
-        let mut forecast: Forecast = serde_json::from_value(serde_json::json!({
-            "request_id": "r", "stamp": 0.0, "frame_id": "map",
-            "model": {"name": "cv", "version": "1"}, "time_step": 0.4, "horizon": 2,
-            "agents": [], "timings": {}
-        }))
-        .unwrap();
+        let mut forecast = Forecast {
+            version: 1,
+            request_id: "r".into(),
+            stamp: 0.0,
+            frame_id: "map".into(),
+            model: ModelRef {
+                name: "cv".into(),
+                version: "1".into(),
+            },
+            time_step: 0.4,
+            horizon: 2,
+            agents: Vec::new(),
+            interactions: None,
+            warnings: Vec::new(),
+            timings: Default::default(),
+        };
         forecast.agents = vec![AgentForecast {
             id: "t~1".into(),
             samples: Vec::new(),
