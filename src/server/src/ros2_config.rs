@@ -25,6 +25,10 @@ pub struct Ros2Config {
     pub namespace: String,
     /// The node's name (`ros2 node list`).
     pub node_name: String,
+    /// Robots served by this node, by namespace (e.g. `["/robot1", "/robot2"]`): relative topic
+    /// names resolve in each (one history per robot and input topic, its outputs in its
+    /// namespace). Empty: relative names resolve in `namespace`, for one robot.
+    pub robot_namespaces: Vec<String>,
     /// Autoware `TrackedObjects` in; `""` subscribes to none.
     pub tracked_objects_topic: String,
     /// `people_msgs/People` in; `""` subscribes to none.
@@ -67,6 +71,7 @@ impl Default for Ros2Config {
             domain_id: 0,
             namespace: "/".into(),
             node_name: "neurosym".into(),
+            robot_namespaces: Vec::new(),
             tracked_objects_topic: "/perception/object_recognition/tracking/objects".into(),
             people_topic: "/people".into(),
             predicted_objects_topic: "/neurosym/predicted_objects".into(),
@@ -84,7 +89,7 @@ impl Default for Ros2Config {
     }
 }
 
-/// The resolved names of the interface's topics (`None`: not used).
+/// The resolved names of one robot's topics (`None`: not used).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Topics {
     /// `TrackedObjects` in.
@@ -106,10 +111,51 @@ fn invalid(key: &'static str, value: impl ToString, reason: &'static str) -> Con
 }
 
 impl Ros2Config {
-    /// The topics resolved in the namespace, or the setting that names no valid topic.
-    pub fn topics(&self) -> Result<Topics, ConfigError> {
-        let ns = name::namespace(&self.namespace)
-            .map_err(|_| invalid("ros2.namespace", &self.namespace, "must be a ROS namespace"))?;
+    /// Every robot's topics, resolved in its namespace, or the setting that names no valid
+    /// topic.
+    pub fn robots(&self) -> Result<Vec<Topics>, ConfigError> {
+        if self.robot_namespaces.is_empty() {
+            return Ok(vec![self.topics_in(&self.namespace, "ros2.namespace")?]);
+        }
+        let robots: Vec<Topics> = self
+            .robot_namespaces
+            .iter()
+            .map(|ns| self.topics_in(ns, "ros2.robot_namespaces"))
+            .collect::<Result<_, _>>()?;
+        let shared = |key: &'static str, value: &str, name: fn(&Topics) -> Option<&str>| {
+            let mut names: Vec<&str> = robots.iter().filter_map(name).collect();
+            names.sort_unstable();
+            if names.windows(2).any(|w| w[0] == w[1]) {
+                return Err(invalid(
+                    key,
+                    value,
+                    "is absolute, so every robot of ros2.robot_namespaces would share it; make it relative",
+                ));
+            }
+            Ok(())
+        };
+        shared(
+            "ros2.tracked_objects_topic",
+            &self.tracked_objects_topic,
+            |t| t.tracked.as_deref(),
+        )?;
+        shared("ros2.people_topic", &self.people_topic, |t| {
+            t.people.as_deref()
+        })?;
+        shared(
+            "ros2.predicted_objects_topic",
+            &self.predicted_objects_topic,
+            |t| Some(&t.predicted),
+        )?;
+        shared("ros2.markers_topic", &self.markers_topic, |t| {
+            t.markers.as_deref()
+        })?;
+        Ok(robots)
+    }
+
+    fn topics_in(&self, namespace: &str, key: &'static str) -> Result<Topics, ConfigError> {
+        let ns = name::namespace(namespace)
+            .map_err(|_| invalid(key, namespace, "must be a ROS namespace"))?;
         let resolve = |key: &'static str, topic: &str| {
             name::resolve(&ns, topic)
                 .map_err(|_| invalid(key, topic, "must be a ROS topic name (docs/ros2.md)"))
@@ -134,7 +180,9 @@ impl Ros2Config {
 
     /// Checks every value's domain.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let topics = self.topics()?;
+        name::namespace(&self.namespace)
+            .map_err(|_| invalid("ros2.namespace", &self.namespace, "must be a ROS namespace"))?;
+        let topics = &self.robots()?[0];
         if topics.tracked.is_none() && topics.people.is_none() {
             return Err(invalid(
                 "ros2.tracked_objects_topic",
@@ -192,9 +240,18 @@ mod tests {
             "namespace = \"/robot1\"\npeople_topic = \"people\"\ntracked_objects_topic = \"\"\n",
         )?;
         cfg.validate()?;
-        let topics = cfg.topics()?;
+        let topics = &cfg.robots()?[0];
         assert_eq!(topics.people.as_deref(), Some("/robot1/people"));
         assert_eq!(topics.tracked, None);
+        let fleet: Ros2Config = toml::from_str(
+            "robot_namespaces = [\"/r1\", \"/r2\"]\npeople_topic = \"people\"\n\
+             tracked_objects_topic = \"\"\npredicted_objects_topic = \"predicted\"\n\
+             markers_topic = \"markers\"\n",
+        )?;
+        fleet.validate()?;
+        let robots = fleet.robots()?;
+        assert_eq!(robots[1].people.as_deref(), Some("/r2/people"));
+        assert_eq!(robots[1].predicted, "/r2/predicted");
         Ok(())
     }
 
@@ -204,6 +261,10 @@ mod tests {
             ("paths = 11\n", "ros2.paths"),
             ("people_topic = \"a//b\"\n", "ros2.people_topic"),
             ("node_name = \"a/b\"\n", "ros2.node_name"),
+            (
+                "robot_namespaces = [\"/r1\", \"/r2\"]\n",
+                "ros2.tracked_objects_topic",
+            ),
             ("jump_distance_m = 0.0\n", "ros2.jump_distance_m"),
             (
                 "people_topic = \"\"\ntracked_objects_topic = \"\"\n",

@@ -106,7 +106,7 @@ impl Ingest<'_> {
         if frame.agents.is_empty() {
             // Nobody to forecast: the planner still gets this message's (empty) prediction.
             self.counters.accepted(name, 0, input.ignored, 0);
-            return self.outbox.publish_nobody(&input.context);
+            return self.outbox.publish_nobody(topic.robot, &input.context);
         }
         match table.ingest(&topic.history, &frame, Instant::now()) {
             Ok(ingested) => {
@@ -115,6 +115,7 @@ impl Ingest<'_> {
                 if let Some(due) = ingested.due {
                     let reply = Ros2Reply {
                         outbox: self.outbox.clone(),
+                        robot: topic.robot,
                         input: input.context,
                     };
                     let request = StreamRequest::new(

@@ -17,6 +17,7 @@
 mod counters;
 mod ingest;
 mod input;
+mod node;
 mod outbox;
 mod predicted;
 mod topic;
@@ -29,10 +30,6 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, anyhow};
 use neurosym_proto::Ros2Stats;
 use neurosym_ros2::attachment::Attachment;
-use neurosym_ros2::graph::{Entity, EntityKind, Node, gid};
-use neurosym_ros2::msg::predicted::PredictedObjects;
-use neurosym_ros2::msg::visualization::MarkerArray;
-use neurosym_ros2::{RosType, key};
 use tracing::{error, info, warn};
 use zenoh::liveliness::LivelinessToken;
 use zenoh::pubsub::Subscriber;
@@ -44,8 +41,8 @@ use crate::stats::ServerStats;
 use crate::stream::ForecastSink;
 use counters::{Cause, Ros2Counters};
 use ingest::{Ingest, RawMessage};
-use input::InputKind;
-use outbox::{Output, Ros2Outbox};
+use node::NodePlan;
+use outbox::Ros2Outbox;
 use topic::InputTopic;
 
 /// The running ROS 2 interface: its subscribers, tokens and thread.
@@ -65,34 +62,6 @@ impl std::fmt::Debug for Ros2Service {
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     m.lock().unwrap_or_else(PoisonError::into_inner)
-}
-
-/// The node's graph entities, in id order (node 0; subscriptions, then publishers).
-struct Graph {
-    node: Node,
-    tokens: Vec<String>,
-}
-
-impl Graph {
-    fn entity(
-        &mut self,
-        kind: EntityKind,
-        topic: &str,
-        dds: &str,
-        hash: &str,
-        qos: neurosym_ros2::qos::Qos,
-    ) -> String {
-        let token = self.node.entity_token(&Entity {
-            kind,
-            id: u32::try_from(self.tokens.len()).unwrap_or(u32::MAX),
-            topic,
-            dds_type: dds,
-            type_hash: hash,
-            qos,
-        });
-        self.tokens.push(token.clone());
-        token
-    }
 }
 
 impl Ros2Service {
@@ -120,63 +89,15 @@ impl Ros2Service {
         if !ros2.enabled {
             return Ok(service);
         }
-        let names = ros2.topics()?;
-        let (domain, distro, qos) = (ros2.domain_id, ros2.distro, ros2.qos);
-        let mut graph = Graph {
-            node: Node {
-                domain,
-                zid: session.zid().to_string(),
-                id: 0,
-                namespace: ros2.namespace.clone(),
-                name: ros2.node_name.clone(),
-            },
-            tokens: Vec::new(),
-        };
-        graph.tokens.push(graph.node.token());
-        let inputs: Vec<InputTopic> = [
-            (InputKind::TrackedObjects, names.tracked),
-            (InputKind::People, names.people),
-        ]
-        .into_iter()
-        .filter_map(|(kind, fqn)| fqn.map(|fqn| InputTopic::new(kind, fqn, domain, distro)))
-        .collect();
-        for t in &inputs {
-            graph.entity(EntityKind::Subscription, &t.fqn, &t.dds, t.hash, qos);
-        }
-        let output = |graph: &mut Graph, fqn: &str, dds: String, hash: &str| {
-            let token = graph.entity(EntityKind::Publisher, fqn, &dds, hash, qos);
-            Output::new(
-                format!("{domain}/{}/{dds}/{hash}", fqn.trim_start_matches('/')),
-                gid(&token),
-            )
-        };
-        let predicted = output(
-            &mut graph,
-            &names.predicted,
-            PredictedObjects::dds_name(),
-            distro.type_hash::<PredictedObjects>(),
-        );
-        debug_assert_eq!(
-            predicted.key,
-            key::topic_key::<PredictedObjects>(domain, &names.predicted, distro)
-        );
-        let markers = names.markers.as_deref().map(|fqn| {
-            output(
-                &mut graph,
-                fqn,
-                MarkerArray::dds_name(),
-                distro.type_hash::<MarkerArray>(),
-            )
-        });
+        let plan = NodePlan::new(ros2, session.zid().to_string())?;
         let outbox = Arc::new(Ros2Outbox {
             session: session.clone(),
-            predicted,
-            markers,
+            robots: plan.outputs,
             marker_lifetime_s: ros2.marker_lifetime_s,
             counters: counters.clone(),
         });
-        service.spawn(cfg.clone(), inputs.clone(), sink, outbox)?;
-        for (index, topic) in inputs.iter().enumerate() {
+        service.spawn(cfg.clone(), plan.inputs.clone(), sink, outbox)?;
+        for (index, topic) in plan.inputs.iter().enumerate() {
             let (inbox, counters, name) =
                 (service.inbox.clone(), counters.clone(), topic.kind.name());
             let key = topic.subscription_key();
@@ -187,7 +108,7 @@ impl Ros2Service {
                 .map_err(|e| anyhow!("cannot subscribe to {key}: {e}"))?;
             lock(&service.subscribers).push(subscriber);
         }
-        for token in &graph.tokens {
+        for token in &plan.tokens {
             let declared = session
                 .liveliness()
                 .declare_token(token)
@@ -197,9 +118,9 @@ impl Ros2Service {
         }
         info!(
             node = %format!("{}/{}", ros2.namespace.trim_end_matches('/'), ros2.node_name),
-            distro = ?distro,
-            domain,
-            inputs = %inputs.iter().map(|t| t.fqn.as_str()).collect::<Vec<_>>().join(", "),
+            distro = ?ros2.distro,
+            domain = ros2.domain_id,
+            inputs = %plan.inputs.iter().map(|t| t.fqn.as_str()).collect::<Vec<_>>().join(", "),
             "ROS 2 interface up"
         );
         Ok(service)

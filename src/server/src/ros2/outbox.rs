@@ -53,15 +53,22 @@ impl Output {
     }
 }
 
+/// One robot's outputs.
+#[derive(Debug)]
+pub struct RobotOutputs {
+    /// `PredictedObjects` out.
+    pub predicted: Output,
+    /// `MarkerArray` out, if any.
+    pub markers: Option<Output>,
+}
+
 /// The interface's publishers over one session.
 #[derive(Debug)]
 pub struct Ros2Outbox {
     /// The session.
     pub session: zenoh::Session,
-    /// `PredictedObjects` out.
-    pub predicted: Output,
-    /// `MarkerArray` out, if any.
-    pub markers: Option<Output>,
+    /// Every robot's outputs.
+    pub robots: Vec<RobotOutputs>,
     /// `ros2.marker_lifetime_s`.
     pub marker_lifetime_s: f64,
     /// Counters.
@@ -69,9 +76,15 @@ pub struct Ros2Outbox {
 }
 
 impl Ros2Outbox {
-    /// Publishes the outputs of `forecast` for `input`, which arrived at `arrived`.
-    pub fn publish(&self, forecast: &Forecast, input: &InputContext, arrived: Instant) {
-        self.publish_predicted(&predicted_objects(forecast, input));
+    /// Publishes robot `robot`'s outputs of `forecast` for `input`, which arrived at `arrived`.
+    pub fn publish(
+        &self,
+        robot: usize,
+        forecast: &Forecast,
+        input: &InputContext,
+        arrived: Instant,
+    ) {
+        self.publish_predicted(robot, &predicted_objects(forecast, input));
         let model = &forecast.model.name;
         let total_us = micros(arrived.elapsed());
         self.counters.forecasts.record_outcome(model, None);
@@ -81,16 +94,22 @@ impl Ros2Outbox {
     }
 
     /// Publishes the prediction of a message with nobody to forecast: no objects, no paths.
-    pub fn publish_nobody(&self, input: &InputContext) {
-        self.publish_predicted(&PredictedObjects {
-            header: input.header.clone(),
-            objects: Vec::new(),
-        });
+    pub fn publish_nobody(&self, robot: usize, input: &InputContext) {
+        self.publish_predicted(
+            robot,
+            &PredictedObjects {
+                header: input.header.clone(),
+                objects: Vec::new(),
+            },
+        );
     }
 
-    fn publish_predicted(&self, predicted: &PredictedObjects) {
-        self.put(&self.predicted, predicted);
-        if let Some(out) = &self.markers {
+    fn publish_predicted(&self, robot: usize, predicted: &PredictedObjects) {
+        let Some(outputs) = self.robots.get(robot) else {
+            return warn!(robot, "no outputs for this robot");
+        };
+        self.put(&outputs.predicted, predicted);
+        if let Some(out) = &outputs.markers {
             self.put(out, &markers(predicted, self.marker_lifetime_s));
         }
     }
@@ -124,13 +143,16 @@ impl Ros2Outbox {
 pub struct Ros2Reply {
     /// The publishers.
     pub outbox: Arc<Ros2Outbox>,
+    /// The robot whose outputs carry the answer.
+    pub robot: usize,
     /// The input's people and header.
     pub input: InputContext,
 }
 
 impl Reply for Ros2Reply {
     fn forecast(self: Box<Self>, forecast: Forecast, arrived: Instant) {
-        self.outbox.publish(&forecast, &self.input, arrived);
+        self.outbox
+            .publish(self.robot, &forecast, &self.input, arrived);
     }
 
     fn error(self: Box<Self>, request_id: &str, err: ServeError) {

@@ -14,6 +14,8 @@ pub struct InputTopic {
     pub kind: InputKind,
     /// Its fully qualified name.
     pub fqn: String,
+    /// The robot it belongs to (an index into the node's outputs).
+    pub robot: usize,
     /// Its history's name in the table, and its key for "latest per key" in the predict queue
     /// (`ros2/<fqn>`, never a stream's name: those are one key chunk).
     pub history: String,
@@ -26,8 +28,8 @@ pub struct InputTopic {
 }
 
 impl InputTopic {
-    /// The topic `fqn` of `kind` for `distro` in `domain`.
-    pub fn new(kind: InputKind, fqn: String, domain: u32, distro: Distro) -> Self {
+    /// The topic `fqn` of `kind`, of robot `robot`, for `distro` in `domain`.
+    pub fn new(kind: InputKind, fqn: String, robot: usize, domain: u32, distro: Distro) -> Self {
         let (dds, hash) = match kind {
             InputKind::TrackedObjects => (
                 TrackedObjects::dds_name(),
@@ -39,6 +41,7 @@ impl InputTopic {
             kind,
             history: format!("ros2{fqn}"),
             fqn,
+            robot,
             domain,
             dds,
             hash,
@@ -69,7 +72,7 @@ mod tests {
 
     #[test]
     fn only_the_topics_type_and_hash_pass() {
-        let t = InputTopic::new(InputKind::People, "/people".into(), 0, Distro::Jazzy);
+        let t = InputTopic::new(InputKind::People, "/people".into(), 0, 0, Distro::Jazzy);
         assert_eq!(t.subscription_key(), "0/people/*/*");
         assert_eq!(t.history, "ros2/people");
         let good = key::topic_key::<People>(0, "/people", Distro::Jazzy);
