@@ -302,21 +302,28 @@ def cmd_run(args):
     frames = json.loads(Path(args.frames).read_text())
     lock, done, received = threading.Lock(), threading.Event(), [0]
 
+    samples = []  # decoded after the run: a callback only stamps and keeps the sample
+
     def on_sample(topic, typename, sample):
-        line = {'topic': topic, 'key': str(sample.key_expr), 'type': typename.rsplit('/', 1)[1],
-                'attachment': None, 'received_ns': time.time_ns()}
-        if sample.attachment is not None:
-            line['attachment'] = parse_attachment(sample.attachment.to_bytes())
-        raw = sample.payload.to_bytes()
+        now = time.time_ns()
+        attachment = sample.attachment.to_bytes() if sample.attachment is not None else None
+        with lock:
+            samples.append((topic, str(sample.key_expr), typename, attachment,
+                            sample.payload.to_bytes(), now))
+            received[0] += 1
+            if args.expect is not None and received[0] >= args.expect:
+                done.set()
+
+    def report(topic, key, typename, attachment, raw, now):
+        line = {'topic': topic, 'key': key, 'type': typename.rsplit('/', 1)[1],
+                'attachment': None, 'received_ns': now}
+        if attachment is not None:
+            line['attachment'] = parse_attachment(attachment)
         try:
             line['msg'] = to_json(ts.deserialize_cdr(raw, typename))
         except Exception as e:  # bad payloads are reported, not fatal
             line.update(msg=None, error=f'{type(e).__name__}: {e}', payload=raw.hex())
-        with lock:
-            print(json.dumps(line), flush=True)
-            received[0] += 1
-            if args.expect is not None and received[0] >= args.expect:
-                done.set()
+        print(json.dumps(line), flush=True)
 
     payloads = []  # serialize everything up front so the send loop keeps its rate
     for frame in frames:
@@ -346,6 +353,8 @@ def cmd_run(args):
             s.undeclare()
     finally:
         node.session.close()
+    for sample in samples[:n]:
+        report(*sample)
     log(f'received {n} samples')
     return 3 if args.expect is not None and n < args.expect else 0
 
