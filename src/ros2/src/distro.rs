@@ -21,6 +21,20 @@ pub enum Distro {
     Kilted,
 }
 
+impl std::str::FromStr for Distro {
+    type Err = String;
+
+    /// `humble`, `jazzy` or `kilted`.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "humble" => Ok(Distro::Humble),
+            "jazzy" => Ok(Distro::Jazzy),
+            "kilted" => Ok(Distro::Kilted),
+            other => Err(format!("`{other}` is not humble, jazzy or kilted")),
+        }
+    }
+}
+
 impl Distro {
     /// The type-hash chunk of `T`'s keys and tokens.
     pub fn type_hash<T: RosType>(self) -> &'static str {

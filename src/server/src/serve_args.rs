@@ -119,6 +119,18 @@ pub struct ServeArgs {
     /// 0.0.0.0:9464, for a Prometheus to scrape [default: none, no metrics endpoint].
     #[arg(long, env = "NEUROSYM_METRICS_LISTEN", value_name = "ADDR")]
     pub metrics_listen: Option<SocketAddr>,
+    /// Be a ROS 2 node over rmw_zenoh's wire format (docs/ros2.md) [default: false].
+    #[arg(long, env = "NEUROSYM_ROS2", value_name = "BOOL")]
+    pub ros2: Option<bool>,
+    /// The robot's ROS 2 distro: humble, jazzy or kilted [default: jazzy].
+    #[arg(long, env = "NEUROSYM_ROS2_DISTRO", value_name = "DISTRO")]
+    pub ros2_distro: Option<neurosym_ros2::Distro>,
+    /// The ROS 2 domain, as ROS reads it [default: 0].
+    #[arg(long, env = "ROS_DOMAIN_ID", value_name = "ID")]
+    pub ros2_domain_id: Option<u32>,
+    /// The ROS 2 node's namespace [default: /].
+    #[arg(long, env = "NEUROSYM_ROS2_NAMESPACE", value_name = "NS")]
+    pub ros2_namespace: Option<String>,
 }
 
 impl ServeArgs {
@@ -162,6 +174,10 @@ impl ServeArgs {
         set(&mut cfg.resample.short_history, &self.short_history);
         set(&mut cfg.cv.angle_std_deg, &self.cv_angle_std_deg);
         set(&mut cfg.cv.speed_std, &self.cv_speed_std);
+        set(&mut cfg.ros2.enabled, &self.ros2);
+        set(&mut cfg.ros2.distro, &self.ros2_distro);
+        set(&mut cfg.ros2.domain_id, &self.ros2_domain_id);
+        set(&mut cfg.ros2.namespace, &self.ros2_namespace);
         if self.probe_listen.is_some() {
             cfg.probe_listen = self.probe_listen;
         }
@@ -182,6 +198,8 @@ mod tests {
             workers: NonZeroUsize::new(1),
             max_samples: Some(5),
             default_samples: Some(5),
+            ros2: Some(true),
+            ros2_domain_id: Some(4),
             ..ServeArgs::default()
         };
         args.apply(&mut cfg);
@@ -193,6 +211,8 @@ mod tests {
             ),
             (1, 5, 10)
         );
+        assert!(cfg.ros2.enabled);
+        assert_eq!(cfg.ros2.domain_id, 4);
         cfg.validate()?;
         Ok(())
     }
