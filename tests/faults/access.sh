@@ -11,6 +11,8 @@
 #   wrong-password   right certificate, wrong password      -> cannot connect
 #   no-credentials   right certificate, no user/password    -> cannot connect
 #   tcp              plain TCP (no TLS)                     -> cannot connect
+#   ros2-robot       right certificate, user robot          -> its tracked people get predictions
+#   ros2-planner     right certificate, user planner        -> publishes tracks: no predictions
 #
 # Exit 0: all cases as expected, or namespaces cannot be created here (skipped, with a message);
 # 1: a case failed; 2: a setup error. Needs what tests/faults/run.sh needs, plus openssl.
@@ -49,7 +51,7 @@ command -v openssl >/dev/null || die "openssl missing"
 "$ROOT/deploy/tls/make-certs.sh" "$WORK/tls" >/dev/null
 "$ROOT/deploy/tls/make-certs.sh" "$WORK/other" >/dev/null # another CA, same names
 PASS="p-$RANDOM$RANDOM"
-printf 'neurosym-server:%s\nplanner:%s\nmonitor:%s\n' "$PASS" "$PASS" "$PASS" >"$WORK/credentials.txt"
+printf 'neurosym-server:%s\nplanner:%s\nmonitor:%s\nrobot:%s\n' "$PASS" "$PASS" "$PASS" "$PASS" >"$WORK/credentials.txt"
 # The password reaches the server and the clients through a file (never their command lines).
 printf '%s\n' "$PASS" >"$WORK/password"
 chmod 600 "$WORK/password"
@@ -66,7 +68,7 @@ ip netns exec "$NS" "$ZENOHD" -c "$ROOT/deploy/zenohd-secure.json5" -l "$ROUTER"
 PID[router]=$!
 mkdir -p "$WORK/models"
 ip netns exec "$NS" "$BIN/neurosym-server" -c "$ROOT/deploy/zenoh-server-secure.json5" -e "$ROUTER" \
-  --models-dir "$WORK/models" --workers 1 \
+  --models-dir "$WORK/models" --workers 1 --ros2 true \
   --cfg "transport/link/tls/root_ca_certificate:$(q "$T/ca.pem")" \
   --cfg "transport/link/tls/connect_certificate:$(q "$T/neurosym-server.pem")" \
   --cfg "transport/link/tls/connect_private_key:$(q "$T/neurosym-server-key.pem")" \
@@ -137,6 +139,28 @@ expect fail wrong-password "wrong password" "opening the zenoh session: Unable t
 expect fail no-credentials "no user/password" "opening the zenoh session: Unable to connect" predicts no-credentials -- \
   'transport/auth/usrpwd/user:null' 'transport/auth/usrpwd/password:null'
 ENDPOINT=tcp/127.0.0.1:7448 expect fail tcp "plain TCP" "opening the zenoh session: Unable to connect" predicts tcp -- 'transport/link/protocols:["tcp"]'
+# ROS 2 (docs/ros2.md, "Access"): a robot's tracked people in, predictions back; a planner may not
+# publish tracks. The independent rmw_zenoh node (tests/ros2/rmw_node.py) over the same TLS and
+# credentials; skipped with a message where its Python packages cannot be had.
+robot() { # robot CASE USER: one People message out, its PredictedObjects back (rc 3 if none)
+  local name="$1" user="$2"
+  printf '[{"stamp": 1.0, "frame_id": "map", "type": "people", "objects": [{"id": "p", "x": 1.0, "y": 2.0}]}]' >"$WORK/frames.json"
+  ip netns exec "$NS" timeout 40 python3 "$ROOT/tests/ros2/rmw_node.py" run --frames "$WORK/frames.json" \
+    --connect "$ROUTER" --config "$ROOT/deploy/zenoh-client-secure.json5" --expect 1 --linger-s 4 \
+    --settle-s 2 \
+    --cfg "transport/link/tls/root_ca_certificate:$(q "$T/ca.pem")" \
+    --cfg "transport/link/tls/connect_certificate:$(q "$T/neurosym-client.pem")" \
+    --cfg "transport/link/tls/connect_private_key:$(q "$T/neurosym-client-key.pem")" \
+    --cfg "transport/auth/usrpwd/user:$(q "$user")" --cfg "transport/auth/usrpwd/password:$(q "$PASS")" \
+    >"$WORK/$name.out" 2>&1 || { echo "rmw_node exit $?" >>"$WORK/$name.out"; return 1; }
+  grep -q '"PredictedObjects"' "$WORK/$name.out"
+}
+if python3 -c "import rosbags, zenoh" 2>/dev/null; then
+  expect ok ros2-robot "a robot gets predictions for its tracked people" - robot ros2-robot robot
+  expect fail ros2-planner "a planner publishes tracks" "rmw_node exit 3" robot ros2-planner planner
+else
+  log "SKIPPED ros2 cases: python3 cannot import rosbags and zenoh (pip install --user -r tests/ros2/requirements.txt)"
+fi
 # Last: the planner still works (the failures above were theirs, not the router's).
 expect ok planner-again "planner predicts again" - predicts planner-again
 

@@ -241,7 +241,10 @@ def parse_attachment(b):
 
 # ---------------------------------------------------------------- zenoh session
 def open_session(args):
-    conf = zenoh.Config()
+    conf = zenoh.Config.from_file(args.config) if args.config else zenoh.Config()
+    for item in args.cfg:  # KEY:JSON5, as the Rust tools' --cfg
+        key, value = item.split(':', 1)
+        conf.insert_json5(key, value)
     conf.insert_json5('mode', json.dumps(args.mode))
     conf.insert_json5('connect/endpoints', json.dumps([args.connect]))
     conf.insert_json5('scouting/multicast/enabled', 'false')
@@ -387,6 +390,9 @@ def main(argv=None):
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument('--connect', default='tcp/127.0.0.1:7447', help='zenoh endpoint (router)')
     common.add_argument('--mode', choices=['client', 'peer'], default='client')
+    common.add_argument('--config', help='a zenoh configuration file (JSON5), e.g. TLS and credentials')
+    common.add_argument('--cfg', action='append', default=[], metavar='KEY:JSON5',
+                        help='a zenoh setting over the file (repeatable)')
     common.add_argument('--domain', type=int, default=0, help='ROS_DOMAIN_ID')
     common.add_argument('--distro', choices=sorted(STORES), default='jazzy')
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
