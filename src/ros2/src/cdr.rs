@@ -56,6 +56,7 @@ pub fn decode<T: DeserializeOwned>(payload: &[u8]) -> Result<T, CdrError> {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // tests may unwrap
 mod tests {
     use super::*;
     use crate::msg::geometry::Point;

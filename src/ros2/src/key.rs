@@ -27,6 +27,7 @@ pub fn type_of<'k>(key: &'k str, domain: u32, fqn: &str) -> Option<(&'k str, &'k
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // tests may unwrap
 mod tests {
     use super::*;
     use crate::msg::people::People;

@@ -37,6 +37,7 @@ pub mod legacy_args;
 pub mod mode_scoring;
 pub mod plot;
 pub mod plot_panel;
+pub mod plot_ros2;
 pub mod plot_text;
 mod progress;
 pub mod qtc_args;

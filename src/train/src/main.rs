@@ -24,6 +24,8 @@ enum Command {
     QtcStats(qtc_stats::QtcStatsArgs),
     /// Draw test windows with observed tracks, ground truth and K samples per model (PNG).
     Plot(plot::PlotArgs),
+    /// Draw what a ROS 2 robot received (MarkerArray paths, tracks) from `rmw_node.py run` output (PNG).
+    PlotRos2(neurosym_train::plot_ros2::PlotRos2Args),
     /// Draw validation ADE and FDE against iterations for runs, from their model files (PNG).
     Curves(curves::CurvesArgs),
     /// Draw DA-RNN validation curves from training logs (PNG).
@@ -56,6 +58,7 @@ fn main() -> ExitCode {
         Command::QtcStats(args) => qtc_stats::run(&args),
         Command::Plot(args) => plot::run(&args),
         Command::Curves(args) => curves::run(&args),
+        Command::PlotRos2(args) => neurosym_train::plot_ros2::run(&args),
         Command::PlotCurves(args) => neurosym_train::darnn::curves::run(&args),
         Command::PlotCafe(args) => neurosym_train::darnn::cafe_plot::run(&args),
         Command::TuneCv(args) => neurosym_train::tune_cv::run(&args),

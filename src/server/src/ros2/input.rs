@@ -192,6 +192,7 @@ fn named_person(p: RosPerson) -> Person {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // tests may unwrap
 mod tests {
     use neurosym_ros2::msg::tracked::TrackedObjectKinematics;
 

@@ -141,6 +141,7 @@ pub fn markers(predicted: &PredictedObjects, lifetime_s: f64) -> MarkerArray {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // tests may unwrap
 mod tests {
     use neurosym_proto::{AgentForecast, ModelRef, PathMode};
     use neurosym_ros2::msg::geometry::PoseWithCovariance;

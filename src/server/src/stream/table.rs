@@ -372,11 +372,15 @@ mod tests {
     fn an_agent_back_after_its_timeout_starts_a_new_history() {
         let mut t = table(|c| c.agent_timeout_s = 1.0);
         let now = Instant::now();
-        t.ingest("s", &frame(0, 10.0, &[("a", 0.0)]), now).unwrap();
-        t.ingest("s", &frame(1, 10.4, &[("a", 0.4)]), now).unwrap();
+        t.ingest("s", &frame(0, 10.0, &[("a", 0.0)]), now)
+            .expect("accepted");
+        t.ingest("s", &frame(1, 10.4, &[("a", 0.4)]), now)
+            .expect("accepted");
         // No frame at all for 2 s, then `a` again: its old points are not its history.
-        let out = t.ingest("s", &frame(2, 12.4, &[("a", 9.0)]), now).unwrap();
-        let history = &out.due.unwrap().snapshot.agents[0].history;
+        let out = t
+            .ingest("s", &frame(2, 12.4, &[("a", 9.0)]), now)
+            .expect("accepted");
+        let history = &out.due.expect("due").snapshot.agents[0].history;
         assert_eq!(history.len(), 1);
         assert_eq!(history[0].x, 9.0);
     }
