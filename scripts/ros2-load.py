@@ -79,7 +79,7 @@ def main():
     args = ap.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    trainers = subprocess.run(['pgrep', '-f', 'neurosym-train.* train '], capture_output=True, text=True).stdout.split()
+    trainers = subprocess.run(['pgrep', '-f', ' train (sgan|darnn) '], capture_output=True, text=True).stdout.split()
     for pid in trainers:
         os.kill(int(pid), signal.SIGSTOP)
     server = None
