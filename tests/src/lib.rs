@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use neurosym_proto::{AgentTrack, Horizon, Snapshot, StampedPoint};
+use neurosym_proto::{AgentTrack, Horizon, Observation, Snapshot, StampedPoint};
 pub use neurosym_testkit::*;
 
 pub mod python;
@@ -119,4 +119,33 @@ pub async fn library_client(server: &TestServer) -> anyhow::Result<neurosym_clie
         ..neurosym_client::ClientOptions::default()
     };
     Ok(neurosym_client::Client::new(server.client.clone(), opts).await?)
+}
+
+/// The agents of frame `i` of a replay, each with every point it has in frames `0..=i` (stamps
+/// through `stamp`: how the server reads them back): the history a stream or ROS 2 topic keeps
+/// when its history and timeout are longer than the replay.
+pub fn replay_tracks(
+    frames: &[Observation],
+    i: usize,
+    stamp: impl Fn(f64) -> f64,
+) -> Vec<AgentTrack> {
+    frames[i]
+        .agents
+        .iter()
+        .map(|a| AgentTrack {
+            id: a.id.clone(),
+            kind: a.kind,
+            history: frames[..=i]
+                .iter()
+                .filter_map(|f| {
+                    let b = f.agents.iter().find(|b| b.id == a.id)?;
+                    Some(StampedPoint {
+                        t: stamp(f.stamp),
+                        x: b.x,
+                        y: b.y,
+                    })
+                })
+                .collect(),
+        })
+        .collect()
 }

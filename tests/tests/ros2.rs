@@ -7,10 +7,10 @@ use std::collections::HashMap;
 use neurosym_client::cli::stream::replay_frames;
 use neurosym_e2e::python::{ensure_modules, python};
 use neurosym_e2e::{
-    TestServer, install_reference, sgan_pooling_file, start_server, test_config, within,
-    zara1_test_rows,
+    TestServer, install_reference, replay_tracks, sgan_pooling_file, start_server, test_config,
+    within, zara1_test_rows,
 };
-use neurosym_proto::{AgentTrack, Codec, Forecast, Observation, Snapshot, StampedPoint};
+use neurosym_proto::{Codec, Forecast, Observation, Snapshot};
 use neurosym_ros2::RosType;
 use neurosym_ros2::msg::builtin::Time;
 use neurosym_ros2::msg::people::People;
@@ -69,8 +69,8 @@ fn wire_stamp(stamp: f64) -> f64 {
     .seconds()
 }
 
-/// The client's frames file for `frames`, as `kind` messages (`tracked` ids are UUID hex).
-fn frames_file(frames: &[Observation], kind: &str) -> anyhow::Result<tempfile::NamedTempFile> {
+/// The client's frames (JSON) for `frames`, as `kind` messages (`tracked` ids are UUID hex).
+fn frames_json(frames: &[Observation], kind: &str) -> String {
     let json: Vec<Value> = frames
         .iter()
         .map(|f| {
@@ -82,33 +82,23 @@ fn frames_file(frames: &[Observation], kind: &str) -> anyhow::Result<tempfile::N
             json!({"stamp": f.stamp, "frame_id": f.frame_id, "type": kind, "objects": objects})
         })
         .collect();
+    Value::Array(json).to_string()
+}
+
+/// Publishes `frames` (the client's JSON) with `rmw_node.py run` and `extra` flags; what came back.
+async fn replay(server: &TestServer, frames: &str, extra: &[&str]) -> anyhow::Result<Vec<Value>> {
     let file = tempfile::NamedTempFile::new()?;
-    std::fs::write(file.path(), serde_json::to_vec(&json)?)?;
-    Ok(file)
+    std::fs::write(file.path(), frames)?;
+    let path = file.path().to_string_lossy().into_owned();
+    let mut args = vec!["run", "--frames", &path];
+    args.extend_from_slice(extra);
+    Ok(client(server, &args).await?.0)
 }
 
 /// The predict snapshot of frame `i`'s history (every point of frames `0..=i`).
 fn window(frames: &[Observation], i: usize) -> Snapshot {
     let now = &frames[i];
-    let agents = now
-        .agents
-        .iter()
-        .map(|a| AgentTrack {
-            id: a.id.clone(),
-            kind: a.kind,
-            history: frames[..=i]
-                .iter()
-                .filter_map(|f| {
-                    let b = f.agents.iter().find(|b| b.id == a.id)?;
-                    Some(StampedPoint {
-                        t: wire_stamp(f.stamp),
-                        x: b.x,
-                        y: b.y,
-                    })
-                })
-                .collect(),
-        })
-        .collect();
+    let agents = replay_tracks(frames, i, wire_stamp);
     let mut s = Snapshot::new("window", wire_stamp(now.stamp), &now.frame_id, agents);
     s.options.modes = Some(3);
     s.options.seed = Some(7);
@@ -188,21 +178,8 @@ async fn a_replayed_test_sequence_gets_the_predict_answer_as_predicted_paths() -
             a.id = format!("{:032x}", a.id.parse::<u64>()?);
         }
     }
-    let file = frames_file(&frames, "tracked")?;
-    let path = file.path().to_string_lossy().into_owned();
-    let (lines, _) = client(
-        &server,
-        &[
-            "run",
-            "--frames",
-            &path,
-            "--expect",
-            "24",
-            "--linger-s",
-            "10",
-        ],
-    )
-    .await?;
+    let extra = ["--expect", "24", "--linger-s", "10"];
+    let lines = replay(&server, &frames_json(&frames, "tracked"), &extra).await?;
     let predicted = of_type(&lines, "PredictedObjects");
     let markers = of_type(&lines, "MarkerArray");
     assert_eq!((predicted.len(), markers.len()), (12, 12));
@@ -291,29 +268,21 @@ async fn people_on_humble_keys_and_the_node_in_the_ros_graph() -> TestResult {
             .unwrap()
         })
         .collect();
-    let file = frames_file(&frames, "people")?;
-    let path = file.path().to_string_lossy().into_owned();
-    let (lines, _) = client(
-        &server,
-        &[
-            "run",
-            "--frames",
-            &path,
-            "--expect",
-            "12",
-            "--distro",
-            "humble",
-            "--domain",
-            "3",
-            "--namespace",
-            "/robot1",
-            "--people-topic",
-            "people",
-            "--linger-s",
-            "10",
-        ],
-    )
-    .await?;
+    let extra = [
+        "--expect",
+        "12",
+        "--distro",
+        "humble",
+        "--domain",
+        "3",
+        "--namespace",
+        "/robot1",
+        "--people-topic",
+        "people",
+        "--linger-s",
+        "10",
+    ];
+    let lines = replay(&server, &frames_json(&frames, "people"), &extra).await?;
     let predicted = of_type(&lines, "PredictedObjects");
     assert_eq!(predicted.len(), 6);
     assert!(
@@ -377,14 +346,8 @@ async fn bad_input_is_counted_and_never_stalls_the_service() -> TestResult {
         // Another frame.
         tracked_frame(11.2, "base_link", &[(&a, "9.4", 7)]),
     ];
-    let file = tempfile::NamedTempFile::new()?;
-    std::fs::write(file.path(), format!("[{}]", frames.join(",\n")))?;
-    let path = file.path().to_string_lossy().into_owned();
-    let (lines, _) = client(
-        &server,
-        &["run", "--frames", &path, "--expect", "6", "--linger-s", "5"],
-    )
-    .await?;
+    let extra = ["--expect", "6", "--linger-s", "5"];
+    let lines = replay(&server, &format!("[{}]", frames.join(",\n")), &extra).await?;
     let predicted = of_type(&lines, "PredictedObjects");
     assert_eq!(predicted.len(), 3, "frames 0, 1 and 3 are forecast");
     for p in &predicted {
@@ -463,21 +426,11 @@ async fn a_flood_is_bounded_and_every_message_is_accounted_for() -> TestResult {
             .unwrap()
         })
         .collect();
-    let file = frames_file(&frames, "people")?;
-    let path = file.path().to_string_lossy().into_owned();
-    let args = [
-        "run",
-        "--frames",
-        &path,
-        "--rate-hz",
-        "0",
-        "--linger-s",
-        "3",
-    ];
-    let flood = client(&server, &args);
+    let frames = frames_json(&frames, "people");
+    let flood = replay(&server, &frames, &["--rate-hz", "0", "--linger-s", "3"]);
     let scene = neurosym_e2e::crowd("during-the-flood", 5);
     let (flooded, asked) = tokio::join!(flood, server.predict("cv", &scene, Codec::Json));
-    let (lines, _) = flooded?;
+    let lines = flooded?;
     asked?.map_err(|e| anyhow::anyhow!("predict during the flood: {e}"))?;
     let s = server.stats().await?.ros2;
     let m = s.messages;

@@ -8,12 +8,12 @@ use std::time::Duration;
 use neurosym_client::cli::stream::replay_frames;
 use neurosym_client::{Client, ClientOptions, StreamEvent, StreamHandle};
 use neurosym_e2e::{
-    TestServer, eventually, install_reference, library_client, peer_config, sgan_pooling_file,
-    start_cv_server_on, start_server, test_config, within, zara1_test_rows,
+    TestServer, eventually, install_reference, library_client, peer_config, replay_tracks,
+    sgan_pooling_file, start_cv_server_on, start_server, test_config, within, zara1_test_rows,
 };
 use neurosym_proto::{
-    AgentTrack, Codec, ErrorCode, ErrorReply, Forecast, Observation, ObservedAgent,
-    PROTOCOL_VERSION, PredictOptions, Snapshot, StampedPoint, warning_codes,
+    Codec, ErrorCode, ErrorReply, Forecast, Observation, ObservedAgent, PROTOCOL_VERSION,
+    PredictOptions, Snapshot, warning_codes,
 };
 use neurosym_server::ServeConfig;
 
@@ -57,27 +57,7 @@ async fn sgan_server(
 /// frames `0..=i` (the test keeps every point: history and timeout are longer than the replay).
 fn window(frames: &[Observation], i: usize, stream: &str) -> Snapshot {
     let now = &frames[i];
-    let agents = now
-        .agents
-        .iter()
-        .map(|a| AgentTrack {
-            id: a.id.clone(),
-            kind: a.kind,
-            history: frames[..=i]
-                .iter()
-                .filter_map(|f| {
-                    f.agents
-                        .iter()
-                        .find(|b| b.id == a.id)
-                        .map(|b| StampedPoint {
-                            t: f.stamp,
-                            x: b.x,
-                            y: b.y,
-                        })
-                })
-                .collect(),
-        })
-        .collect();
+    let agents = replay_tracks(frames, i, |t| t);
     let mut s = Snapshot::new(
         format!("{stream}/{}", now.seq),
         now.stamp,
