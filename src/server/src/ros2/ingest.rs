@@ -18,7 +18,7 @@ use crate::ros2::input::{self, Scene};
 use crate::ros2::outbox::{Ros2Outbox, Ros2Reply};
 use crate::ros2::predicted::InputContext;
 use crate::ros2::topic::InputTopic;
-use crate::ros2::tracks::TrackIds;
+use crate::ros2::tracks::{Seen, TrackIds};
 use crate::stream::{ForecastSink, StreamError, StreamRequest, StreamTable, Submitted};
 
 /// How often idle tracks are looked for.
@@ -101,15 +101,18 @@ impl Ingest<'_> {
             &"an object's position is not finite, or its id repeats in the message",
         );
         let stamp = scene.header.stamp.seconds();
-        let (frame, input, restarted) = self.frame(scene, ids, &msg, stamp);
-        ids.forget_before(stamp - self.cfg.stream.agent_timeout_s);
+        let (frame, input, seen) = self.frame(scene, ids, &msg, stamp);
+        let restarted = seen.iter().filter(|s| s.restarted).count();
         if frame.agents.is_empty() {
             // Nobody to forecast: the planner still gets this message's (empty) prediction.
+            ids.forget_before(stamp - self.cfg.stream.agent_timeout_s);
             self.counters.accepted(name, 0, input.ignored, 0);
             return self.outbox.publish_nobody(topic.robot, &input.context);
         }
         match table.ingest(&topic.history, &frame, Instant::now()) {
             Ok(ingested) => {
+                ids.keep(seen);
+                ids.forget_before(stamp - self.cfg.stream.agent_timeout_s);
                 self.counters
                     .accepted(name, frame.agents.len(), input.ignored, restarted);
                 if let Some(due) = ingested.due {
@@ -142,23 +145,24 @@ impl Ingest<'_> {
         }
     }
 
-    /// The message's people as a stream frame (history ids after the jump rule), and what the
-    /// output carries over.
+    /// The message's people as a stream frame (history ids after the jump rule, kept only if
+    /// the frame is accepted), and what the output carries over.
     fn frame(
         &self,
         scene: Scene,
-        ids: &mut TrackIds,
+        ids: &TrackIds,
         msg: &RawMessage,
         stamp: f64,
-    ) -> (Observation, Taken, usize) {
+    ) -> (Observation, Taken, Vec<Seen>) {
         let ros2 = &self.cfg.ros2;
-        let mut restarted = 0;
+        let mut seen = Vec::with_capacity(scene.people.len());
         let mut agents = Vec::with_capacity(scene.people.len());
         let mut people = Vec::with_capacity(scene.people.len());
         for person in scene.people {
             let p = person.position();
-            let (id, jumped) = ids.id(&person.track, p.x, p.y, stamp, ros2.jump_distance_m);
-            restarted += usize::from(jumped);
+            let track = ids.id(&person.track, p.x, p.y, stamp, ros2.jump_distance_m);
+            let id = track.id.clone();
+            seen.push(track);
             agents.push(ObservedAgent {
                 id: id.clone(),
                 kind: AgentKind::Pedestrian,
@@ -191,7 +195,7 @@ impl Ingest<'_> {
                 people,
             },
         };
-        (frame, taken, restarted)
+        (frame, taken, seen)
     }
 }
 
