@@ -97,25 +97,8 @@ impl Ros2Service {
             counters: counters.clone(),
         });
         service.spawn(cfg.clone(), plan.inputs.clone(), sink, outbox)?;
-        for (index, topic) in plan.inputs.iter().enumerate() {
-            let (inbox, counters, name) =
-                (service.inbox.clone(), counters.clone(), topic.kind.name());
-            let key = topic.subscription_key();
-            let subscriber = session
-                .declare_subscriber(&key)
-                .callback(move |sample| on_message(&inbox, &counters, index, name, sample))
-                .await
-                .map_err(|e| anyhow!("cannot subscribe to {key}: {e}"))?;
-            lock(&service.subscribers).push(subscriber);
-        }
-        for token in &plan.tokens {
-            let declared = session
-                .liveliness()
-                .declare_token(token)
-                .await
-                .map_err(|e| anyhow!("cannot declare the ROS graph token {token}: {e}"))?;
-            lock(&service.tokens).push(declared);
-        }
+        service.subscribe(session, &plan.inputs).await?;
+        service.join_graph(session, &plan.tokens).await?;
         info!(
             node = %format!("{}/{}", ros2.namespace.trim_end_matches('/'), ros2.node_name),
             distro = ?ros2.distro,
@@ -124,6 +107,39 @@ impl Ros2Service {
             "ROS 2 interface up"
         );
         Ok(service)
+    }
+
+    /// Subscribes to every input topic (every type on it: wrong ones are counted).
+    async fn subscribe(
+        &self,
+        session: &zenoh::Session,
+        inputs: &[InputTopic],
+    ) -> anyhow::Result<()> {
+        for (index, topic) in inputs.iter().enumerate() {
+            let (inbox, counters, name) =
+                (self.inbox.clone(), self.counters.clone(), topic.kind.name());
+            let key = topic.subscription_key();
+            let subscriber = session
+                .declare_subscriber(&key)
+                .callback(move |sample| on_message(&inbox, &counters, index, name, sample))
+                .await
+                .map_err(|e| anyhow!("cannot subscribe to {key}: {e}"))?;
+            lock(&self.subscribers).push(subscriber);
+        }
+        Ok(())
+    }
+
+    /// Declares the node's and its entities' liveliness tokens (the ROS graph).
+    async fn join_graph(&self, session: &zenoh::Session, tokens: &[String]) -> anyhow::Result<()> {
+        for token in tokens {
+            let declared = session
+                .liveliness()
+                .declare_token(token)
+                .await
+                .map_err(|e| anyhow!("cannot declare the ROS graph token {token}: {e}"))?;
+            lock(&self.tokens).push(declared);
+        }
+        Ok(())
     }
 
     fn spawn(
