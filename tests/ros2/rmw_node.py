@@ -241,8 +241,9 @@ def parse_attachment(b):
 
 # ---------------------------------------------------------------- zenoh session
 def open_session(args):
-    conf = zenoh.Config.from_file(args.config) if args.config else zenoh.Config()
-    for item in args.cfg:  # KEY:JSON5, as the Rust tools' --cfg
+    config = getattr(args, 'config', None)
+    conf = zenoh.Config.from_file(config) if config else zenoh.Config()
+    for item in getattr(args, 'cfg', []):  # KEY:JSON5, as the Rust tools' --cfg
         key, value = item.split(':', 1)
         conf.insert_json5(key, value)
     conf.insert_json5('mode', json.dumps(args.mode))
