@@ -17,7 +17,7 @@ shift 4
 [ "${1:-}" = "--" ] && shift
 mkdir -p "$out"
 export RAYON_NUM_THREADS=1
-pids=$(pgrep -f "neurosym-train.* train " | tr '\n' ' ')
+pids=$(pgrep -f " train (sgan|darnn) " | tr '\n' ' ')
 echo "pausing trainers: ${pids:-none}"
 [ -n "$pids" ] && kill -STOP $pids
 trap '[ -n "$pids" ] && kill -CONT $pids; echo "resumed trainers"' EXIT

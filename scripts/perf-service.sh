@@ -5,7 +5,7 @@
 set -u
 cd "$(dirname "$0")/.."
 out=${1:-/tmp/neurosym-perf}; mkdir -p $out
-pids=$(pgrep -f "neurosym-train.* train " | tr '\n' ' ')
+pids=$(pgrep -f " train (sgan|darnn) " | tr '\n' ' ')
 echo "pausing trainers: $pids"; [ -n "$pids" ] && kill -STOP $pids
 sleep 2
 export RAYON_NUM_THREADS=1

@@ -12,7 +12,7 @@ cd "$(dirname "$0")/.."
 rounds=${1:-3}
 rate=${RATE:-851}
 out=$(mktemp -d /tmp/neurosym-tail.XXXXXX)
-pids=$(pgrep -f "neurosym-train.* train " | tr '\n' ' ')
+pids=$(pgrep -f " train (sgan|darnn) " | tr '\n' ' ')
 echo "pausing trainers: ${pids:-none}"
 [ -n "$pids" ] && kill -STOP $pids
 trap '[ -n "$pids" ] && kill -CONT $pids; echo "resumed trainers"' EXIT
