@@ -19,7 +19,7 @@ use crate::ros2::outbox::{Ros2Outbox, Ros2Reply};
 use crate::ros2::predicted::InputContext;
 use crate::ros2::topic::InputTopic;
 use crate::ros2::tracks::{Seen, TrackIds};
-use crate::stream::{ForecastSink, StreamError, StreamRequest, StreamTable, Submitted};
+use crate::stream::{Due, ForecastSink, StreamError, StreamRequest, StreamTable, Submitted};
 
 /// How often idle tracks are looked for.
 const EXPIRY_TICK: Duration = Duration::from_millis(500);
@@ -116,22 +116,7 @@ impl Ingest<'_> {
                 self.counters
                     .accepted(name, frame.agents.len(), input.ignored, restarted);
                 if let Some(due) = ingested.due {
-                    let reply = Ros2Reply {
-                        outbox: self.outbox.clone(),
-                        robot: topic.robot,
-                        input: input.context,
-                    };
-                    let request = StreamRequest::new(
-                        topic.history.clone(),
-                        due.snapshot,
-                        msg.arrived,
-                        Box::new(reply),
-                    );
-                    if self.sink.submit(request, due.model) == Submitted::ReplacedStale {
-                        self.counters
-                            .forecasts_dropped
-                            .fetch_add(1, Ordering::Relaxed);
-                    }
+                    self.queue_forecast(topic, due, input.context, msg.arrived);
                 }
             }
             Err(e) => {
@@ -142,6 +127,27 @@ impl Ingest<'_> {
                 };
                 self.counters.refused(name, cause, 1, &e);
             }
+        }
+    }
+
+    /// Hands `due` to the predict queue, in the place of the topic's waiting forecast (counted
+    /// as superseded); its reply publishes on `topic`'s robot's outputs.
+    fn queue_forecast(&self, topic: &InputTopic, due: Due, input: InputContext, arrived: Instant) {
+        let reply = Ros2Reply {
+            outbox: self.outbox.clone(),
+            robot: topic.robot,
+            input,
+        };
+        let request = StreamRequest::new(
+            topic.history.clone(),
+            due.snapshot,
+            arrived,
+            Box::new(reply),
+        );
+        if self.sink.submit(request, due.model) == Submitted::ReplacedStale {
+            self.counters
+                .forecasts_dropped
+                .fetch_add(1, Ordering::Relaxed);
         }
     }
 

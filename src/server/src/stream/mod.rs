@@ -48,7 +48,7 @@ use zenoh::sample::Sample;
 pub use error::StreamError;
 pub use request::{Reply, StreamRequest};
 pub use sink::{ForecastSink, Submitted};
-pub use table::StreamTable;
+pub use table::{Due, StreamTable};
 
 use crate::config::ServeConfig;
 use crate::queue::BatchQueue;
