@@ -39,11 +39,11 @@ for s in range(3):
 for s in range(3):
     rows.append((f"new recipe (λ = 2, café ×4), seed {s}",
                  f"runs/ood/{{scene}}_{{pred}}_l2_nogate_c4_s{s}.safetensors", 20, []))
-if a.pred == 12:
-    # The shipped default's own budget (models/default.safetensors: 4,000 iterations).
-    for s in range(3):
-        rows.append((f"shipped recipe (λ = 2, café ×4, 4,000 iterations), seed {s}",
-                     f"runs/ood/{{scene}}_{{pred}}_l2_nogate_c4_4000_s{s}.safetensors", 20, []))
+# The shipped defaults' own budget (models/default.safetensors, default-8: 4,000 iterations);
+# rows appear once all five scenes of a seed are trained.
+for s in range(3):
+    rows.append((f"shipped recipe (λ = 2, café ×4, 4,000 iterations), seed {s}",
+                 f"runs/ood/{{scene}}_{{pred}}_l2_nogate_c4_4000_s{s}.safetensors", 20, []))
 
 done = {}
 if a.append or a.table_only:
