@@ -132,20 +132,27 @@ impl Ros2Counters {
         self.service
             .metrics()
             .record_ros2(topic, cause.name(), n as u64);
-        let now = Instant::now();
-        let mut last = self
-            .last_logged
-            .lock()
-            .unwrap_or_else(PoisonError::into_inner);
-        let slot = &mut last[cause as usize];
-        if slot.is_none_or(|t| now.duration_since(t) >= self.log_interval) {
-            *slot = Some(now);
+        if self.first_in_interval(cause, Instant::now()) {
             warn!(
                 topic,
                 cause = cause.name(),
                 "ROS 2 input refused: {detail} (logged at most once per interval per cause)"
             );
         }
+    }
+
+    /// Whether `cause` was not logged within the interval before `now` (and is logged now).
+    fn first_in_interval(&self, cause: Cause, now: Instant) -> bool {
+        let mut last = self
+            .last_logged
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner);
+        let slot = &mut last[cause as usize];
+        let first = slot.is_none_or(|t| now.duration_since(t) >= self.log_interval);
+        if first {
+            *slot = Some(now);
+        }
+        first
     }
 
     /// The stats block.
@@ -183,6 +190,16 @@ impl Ros2Counters {
 #[allow(clippy::unwrap_used)] // tests may unwrap
 mod tests {
     use super::*;
+
+    #[test]
+    fn each_cause_is_logged_at_most_once_per_interval() {
+        let c = Ros2Counters::new(true, Arc::new(ServerStats::new()), Duration::from_secs(10));
+        let t0 = Instant::now();
+        assert!(c.first_in_interval(Cause::BadCdr, t0));
+        assert!(!c.first_in_interval(Cause::BadCdr, t0 + Duration::from_secs(9)));
+        assert!(c.first_in_interval(Cause::WrongType, t0 + Duration::from_secs(9)));
+        assert!(c.first_in_interval(Cause::BadCdr, t0 + Duration::from_secs(10)));
+    }
 
     #[test]
     fn every_cause_counts_under_its_own_name() {
