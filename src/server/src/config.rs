@@ -265,127 +265,111 @@ impl ServeConfig {
 
     /// Checks every value's domain.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        fn check(
-            ok: bool,
-            key: &'static str,
-            value: impl ToString,
-            reason: &'static str,
-        ) -> Result<(), ConfigError> {
-            if ok {
-                Ok(())
-            } else {
-                Err(ConfigError::Invalid {
-                    key,
-                    value: value.to_string(),
-                    reason,
-                })
-            }
-        }
         let l = &self.limits;
         let r = &self.resample;
-        check(
+        ConfigError::check(
             self.poll_interval_ms >= 1,
             "poll_interval_ms",
             self.poll_interval_ms,
             "must be at least 1",
         )?;
-        check(
+        ConfigError::check(
             neurosym_proto::keys::valid_model_name(&self.default_model),
             "default_model",
             &self.default_model,
             "must be a model name (one key chunk without / * $ ? #)",
         )?;
-        check(
+        ConfigError::check(
             self.default_samples >= 1,
             "default_samples",
             self.default_samples,
             "must be at least 1",
         )?;
-        check(
+        ConfigError::check(
             self.default_samples <= l.max_samples,
             "default_samples",
             self.default_samples,
             "must not exceed limits.max_samples",
         )?;
-        check(
+        ConfigError::check(
             l.max_payload_bytes >= 1,
             "limits.max_payload_bytes",
             l.max_payload_bytes,
             "must be at least 1",
         )?;
-        check(
+        ConfigError::check(
             l.max_agents >= 1,
             "limits.max_agents",
             l.max_agents,
             "must be at least 1",
         )?;
-        check(
+        ConfigError::check(
             l.max_history_points >= 1,
             "limits.max_history_points",
             l.max_history_points,
             "must be at least 1",
         )?;
-        check(
+        ConfigError::check(
             l.max_samples >= 1,
             "limits.max_samples",
             l.max_samples,
             "must be at least 1",
         )?;
-        check(
+        ConfigError::check(
             l.max_modes >= 1,
             "limits.max_modes",
             l.max_modes,
             "must be at least 1",
         )?;
-        check(
+        ConfigError::check(
             self.modes.draws >= 1,
             "modes.draws",
             self.modes.draws,
             "must be at least 1",
         )?;
-        check(
+        ConfigError::check(
             l.max_horizon_steps >= 1,
             "limits.max_horizon_steps",
             l.max_horizon_steps,
             "must be at least 1",
         )?;
-        check(
+        ConfigError::check(
             r.max_staleness.is_finite() && r.max_staleness >= 0.0,
             "resample.max_staleness",
             r.max_staleness,
             "must be a finite number >= 0",
         )?;
-        check(
+        ConfigError::check(
             r.future_tolerance.is_finite() && r.future_tolerance >= 0.0,
             "resample.future_tolerance",
             r.future_tolerance,
             "must be a finite number >= 0",
         )?;
-        check(
+        ConfigError::check(
             self.cv.time_step.is_finite() && self.cv.time_step > 0.0,
             "cv.time_step",
             self.cv.time_step,
             "must be a finite number > 0",
         )?;
-        check(
+        ConfigError::check(
             self.cv.obs_len >= 2,
             "cv.obs_len",
             self.cv.obs_len,
             "must be at least 2",
         )?;
-        check(
+        ConfigError::check(
             self.cv.horizon >= 1,
             "cv.horizon",
             self.cv.horizon,
             "must be at least 1",
         )?;
-        check(
+        ConfigError::check(
             self.cv.angle_std_deg.is_finite() && self.cv.angle_std_deg >= 0.0,
             "cv.angle_std_deg",
             self.cv.angle_std_deg,
             "must be a finite number >= 0",
         )?;
-        check(
+        ConfigError::check(
             self.cv.speed_std.is_finite() && self.cv.speed_std >= 0.0,
             "cv.speed_std",
             self.cv.speed_std,

@@ -33,3 +33,28 @@ pub enum ConfigError {
         reason: &'static str,
     },
 }
+
+impl ConfigError {
+    /// The setting `key` = `value` is out of its domain: it `reason`.
+    pub fn invalid(key: &'static str, value: impl ToString, reason: &'static str) -> Self {
+        ConfigError::Invalid {
+            key,
+            value: value.to_string(),
+            reason,
+        }
+    }
+
+    /// `Ok` when `ok`, else [`ConfigError::invalid`].
+    pub fn check(
+        ok: bool,
+        key: &'static str,
+        value: impl ToString,
+        reason: &'static str,
+    ) -> Result<(), Self> {
+        if ok {
+            Ok(())
+        } else {
+            Err(Self::invalid(key, value, reason))
+        }
+    }
+}

@@ -102,14 +102,6 @@ pub struct Topics {
     pub markers: Option<String>,
 }
 
-fn invalid(key: &'static str, value: impl ToString, reason: &'static str) -> ConfigError {
-    ConfigError::Invalid {
-        key,
-        value: value.to_string(),
-        reason,
-    }
-}
-
 impl Ros2Config {
     /// Every robot's topics, resolved in its namespace, or the setting that names no valid
     /// topic.
@@ -126,7 +118,7 @@ impl Ros2Config {
             let mut names: Vec<&str> = robots.iter().filter_map(name).collect();
             names.sort_unstable();
             if names.windows(2).any(|w| w[0] == w[1]) {
-                return Err(invalid(
+                return Err(ConfigError::invalid(
                     key,
                     value,
                     "is absolute, so every robot of ros2.robot_namespaces would share it; make it relative",
@@ -155,10 +147,11 @@ impl Ros2Config {
 
     fn topics_in(&self, namespace: &str, key: &'static str) -> Result<Topics, ConfigError> {
         let ns = name::namespace(namespace)
-            .map_err(|_| invalid(key, namespace, "must be a ROS namespace"))?;
+            .map_err(|_| ConfigError::invalid(key, namespace, "must be a ROS namespace"))?;
         let resolve = |key: &'static str, topic: &str| {
-            name::resolve(&ns, topic)
-                .map_err(|_| invalid(key, topic, "must be a ROS topic name (docs/ros2.md)"))
+            name::resolve(&ns, topic).map_err(|_| {
+                ConfigError::invalid(key, topic, "must be a ROS topic name (docs/ros2.md)")
+            })
         };
         let optional = |key, topic: &str| -> Result<Option<String>, ConfigError> {
             if topic.is_empty() {
@@ -180,49 +173,62 @@ impl Ros2Config {
 
     /// Checks every value's domain.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        name::namespace(&self.namespace)
-            .map_err(|_| invalid("ros2.namespace", &self.namespace, "must be a ROS namespace"))?;
+        name::namespace(&self.namespace).map_err(|_| {
+            ConfigError::invalid("ros2.namespace", &self.namespace, "must be a ROS namespace")
+        })?;
         let topics = &self.robots()?[0];
         if topics.tracked.is_none() && topics.people.is_none() {
-            return Err(invalid(
+            return Err(ConfigError::invalid(
                 "ros2.tracked_objects_topic",
                 "\"\"",
                 "and ros2.people_topic are both empty: the node would read nothing",
             ));
         }
         name::node_name(&self.node_name).map_err(|_| {
-            invalid(
+            ConfigError::invalid(
                 "ros2.node_name",
                 &self.node_name,
                 "must be one ROS name token",
             )
         })?;
         if !(1..=MAX_PATHS).contains(&self.paths) {
-            return Err(invalid("ros2.paths", self.paths, "must be 1..=10"));
+            return Err(ConfigError::invalid(
+                "ros2.paths",
+                self.paths,
+                "must be 1..=10",
+            ));
         }
         if !neurosym_proto::keys::valid_model_name(&self.model) {
-            return Err(invalid("ros2.model", &self.model, "must be a model name"));
+            return Err(ConfigError::invalid(
+                "ros2.model",
+                &self.model,
+                "must be a model name",
+            ));
         }
         let positive = |key, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(invalid(key, v, "must be a finite number > 0"))
-            }
+            ConfigError::check(
+                v.is_finite() && v > 0.0,
+                key,
+                v,
+                "must be a finite number > 0",
+            )
         };
         positive("ros2.jump_distance_m", self.jump_distance_m)?;
         positive("ros2.marker_lifetime_s", self.marker_lifetime_s)?;
         positive("ros2.log_interval_s", self.log_interval_s)?;
-        if !(self.forecast_interval_s.is_finite() && self.forecast_interval_s >= 0.0) {
-            return Err(invalid(
-                "ros2.forecast_interval_s",
-                self.forecast_interval_s,
-                "must be a finite number >= 0",
-            ));
-        }
-        if self.qos.depth == 0 {
-            return Err(invalid("ros2.qos.depth", 0, "must be at least 1"));
-        }
+        let interval = self.forecast_interval_s;
+        ConfigError::check(
+            interval.is_finite() && interval >= 0.0,
+            "ros2.forecast_interval_s",
+            interval,
+            "must be a finite number >= 0",
+        )?;
+        ConfigError::check(
+            self.qos.depth >= 1,
+            "ros2.qos.depth",
+            self.qos.depth,
+            "must be at least 1",
+        )?;
         Ok(())
     }
 }

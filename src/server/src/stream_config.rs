@@ -59,28 +59,16 @@ impl Default for StreamConfig {
 impl StreamConfig {
     /// Checks every value's domain.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let positive = |key: &'static str, value: f64| {
-            if value.is_finite() && value > 0.0 {
-                Ok(())
-            } else {
-                Err(ConfigError::Invalid {
-                    key,
-                    value: value.to_string(),
-                    reason: "must be a finite number > 0",
-                })
-            }
+        let positive = |key, value: f64| {
+            ConfigError::check(
+                value.is_finite() && value > 0.0,
+                key,
+                value,
+                "must be a finite number > 0",
+            )
         };
-        let at_least_one = |key: &'static str, value: usize| {
-            if value >= 1 {
-                Ok(())
-            } else {
-                Err(ConfigError::Invalid {
-                    key,
-                    value: value.to_string(),
-                    reason: "must be at least 1",
-                })
-            }
-        };
+        let at_least_one =
+            |key, value: usize| ConfigError::check(value >= 1, key, value, "must be at least 1");
         at_least_one("stream.max_streams", self.max_streams)?;
         at_least_one("stream.max_agents", self.max_agents)?;
         at_least_one("stream.max_memory_bytes", self.max_memory_bytes)?;
@@ -88,14 +76,13 @@ impl StreamConfig {
         positive("stream.history_s", self.history_s)?;
         positive("stream.agent_timeout_s", self.agent_timeout_s)?;
         positive("stream.idle_timeout_s", self.idle_timeout_s)?;
-        if !(self.forecast_interval_s.is_finite() && self.forecast_interval_s >= 0.0) {
-            return Err(ConfigError::Invalid {
-                key: "stream.forecast_interval_s",
-                value: self.forecast_interval_s.to_string(),
-                reason: "must be a finite number >= 0",
-            });
-        }
-        Ok(())
+        let interval = self.forecast_interval_s;
+        ConfigError::check(
+            interval.is_finite() && interval >= 0.0,
+            "stream.forecast_interval_s",
+            interval,
+            "must be a finite number >= 0",
+        )
     }
 }
 
