@@ -7,6 +7,9 @@
 //! For the SGAN family the reported throughput ("elem/s") is FLOP/s of the fast path's arithmetic
 //! (`neurosym_nets::fast::flops_per_scene`), for both backends, so the two rows compare directly.
 //!
+//! The `crowd` group is the crowd curve of the fast path alone: N ∈ {1, 10, 30, 100, 256, 512}
+//! agents × K = 20 samples and M = 200 draws (the modes' default), SGAN-20VP-20 and the default.
+//!
 //! `RAYON_NUM_THREADS=1 cargo bench -p neurosym-nets --bench predictor`
 
 use std::hint::black_box;
@@ -131,6 +134,33 @@ fn bench_forward(c: &mut Criterion) {
     g.finish();
 }
 
+/// The crowd curve: one scene of N agents, K = 20 and M = 200 samples, fast path only.
+fn bench_crowd(c: &mut Criterion) {
+    let preds: Vec<_> = predictors()
+        .into_iter()
+        .filter(|(label, _, _)| label.ends_with("/fast"))
+        .collect();
+    let mut g = c.benchmark_group("crowd");
+    for samples in [K, 200] {
+        for p in [1, 10, 30, 100, 256, 512] {
+            let s = scene(p, 8);
+            for (label, pred, cfg) in &preds {
+                let cfg = cfg.as_ref().expect("SGAN family");
+                g.throughput(Throughput::Elements(flops_per_scene(cfg, p, samples).flops));
+                let id = BenchmarkId::new(format!("{label}/k{samples}"), p);
+                let opts = PredictOptions {
+                    samples,
+                    ..options(7)
+                };
+                g.bench_with_input(id, &s, |b, s| {
+                    b.iter(|| pred.predict(black_box(s), opts).expect("forward"))
+                });
+            }
+        }
+    }
+    g.finish();
+}
+
 fn bench_floor(c: &mut Criterion) {
     let mut g = c.benchmark_group("floor");
     let iters = 100_000;
@@ -166,6 +196,6 @@ fn config() -> Criterion {
 criterion_group! {
     name = benches;
     config = config();
-    targets = bench_floor, bench_forward
+    targets = bench_floor, bench_forward, bench_crowd
 }
 criterion_main!(benches);

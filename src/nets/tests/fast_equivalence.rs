@@ -27,6 +27,8 @@ use neurosym_nets::sgan::{Generator, SganConfig};
 use neurosym_nets::sgan_predictor::SganPredictor;
 
 const TOL: f64 = 1e-5;
+/// Tolerance of scenes placed ~1,000 m from the origin (m).
+const FAR_TOL: f64 = 1e-4;
 
 fn reference_dir() -> PathBuf {
     neurosym_core::dataset::data_root(None).join(neurosym_core::dataset::SGAN_RELEASED_DIR)
@@ -141,11 +143,18 @@ fn fast_forward_matches_golden_vectors() -> TestResult {
     Ok(())
 }
 
-/// Random walkers (f64), time-major.
-fn random_scene(rng: &mut TestRng, obs_len: usize, p: usize) -> PreparedScene {
+/// Random walkers (f64), time-major, within `spread` m of `centre`.
+fn random_scene(
+    rng: &mut TestRng,
+    obs_len: usize,
+    p: usize,
+    centre: [f64; 2],
+    spread: f32,
+) -> PreparedScene {
     let mut positions = vec![[0.0; 2]; obs_len * p];
     for a in 0..p {
-        let (mut x, mut y) = (rng.range(-6.0, 6.0) as f64, rng.range(-6.0, 6.0) as f64);
+        let x0 = centre[0] + rng.range(-spread, spread) as f64;
+        let (mut x, mut y) = (x0, centre[1] + rng.range(-spread, spread) as f64);
         let (vx, vy) = (rng.range(-0.6, 0.6) as f64, rng.range(-0.6, 0.6) as f64);
         for t in 0..obs_len {
             if t > 0 {
@@ -175,9 +184,32 @@ fn max_diff(a: &Prediction, b: &Prediction) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// Scenes of 1, 2, 7 and 30 agents, one job each and all in one batch (mixed K, horizon, seed):
-/// fast and candle agree to `tol` (m), the noise reaches the output, and reruns (reused scratch)
-/// are bit-identical.
+/// `scene` moved by `by` (m).
+fn moved(scene: &PreparedScene, by: [f64; 2]) -> PreparedScene {
+    let mut out = scene.clone();
+    for q in &mut out.positions {
+        *q = [q[0] + by[0], q[1] + by[1]];
+    }
+    out
+}
+
+/// `pred` moved by `by` (m).
+fn moved_prediction(mut pred: Prediction, by: [f64; 2]) -> Prediction {
+    for q in &mut pred.positions {
+        *q = [q[0] + by[0], q[1] + by[1]];
+    }
+    pred
+}
+
+/// Scenes of 1, 2, 7 and 30 agents near the origin and a crowd of 100 in map coordinates far from
+/// it (1,000 m: the fast path's pooling forms per-agent products of positions, taken relative to
+/// one agent of the scene), one job each and all in one batch (mixed K, horizon, seed): fast and
+/// candle agree to `tol` (m), the noise reaches the output, and reruns (reused scratch) are
+/// bit-identical. The far crowd's reference is candle's forecast of the same crowd moved to the
+/// origin, moved back (the models are translation-equivariant; candle's SGAN pooling takes
+/// products of absolute positions and loses ~1e-4 m to their rounding out there), within
+/// [`FAR_TOL`]: f32 coordinates near 1,000 m lie on a 6.1e-5 m grid, so inputs moved there are
+/// rounded by that much.
 fn compare_on_random_scenes(
     label: &str,
     fast: &dyn Predictor,
@@ -187,9 +219,22 @@ fn compare_on_random_scenes(
     let spec = fast.spec().clone();
     assert_eq!(&spec, candle.spec());
     let mut rng = TestRng::new(11);
-    let scenes: Vec<PreparedScene> = [1, 2, 7, 30]
+    let placed = [
+        (1, [0.0, 0.0], 6.0),
+        (2, [0.0, 0.0], 6.0),
+        (7, [0.0, 0.0], 6.0),
+        (30, [0.0, 0.0], 6.0),
+        (100, [1000.0, -700.0], 12.0),
+    ];
+    let scenes: Vec<PreparedScene> = placed
         .iter()
-        .map(|&p| random_scene(&mut rng, spec.obs_len, p))
+        .map(|&(p, centre, spread)| random_scene(&mut rng, spec.obs_len, p, centre, spread))
+        .collect();
+    let centres: Vec<[f64; 2]> = placed.iter().map(|&(_, c, _)| c).collect();
+    let at_origin: Vec<PreparedScene> = scenes
+        .iter()
+        .zip(&centres)
+        .map(|(s, c)| moved(s, [-c[0], -c[1]]))
         .collect();
     let jobs: Vec<PredictJob<'_>> = scenes
         .iter()
@@ -197,16 +242,21 @@ fn compare_on_random_scenes(
         .map(|(i, scene)| PredictJob {
             scene,
             options: PredictOptions {
-                samples: [20, 3, 20, 5][i],
-                horizon: [spec.max_horizon, 4, spec.max_horizon, spec.max_horizon][i],
+                samples: [20, 3, 20, 5, 20][i],
+                horizon: [spec.max_horizon, 4, spec.max_horizon, spec.max_horizon, 6][i],
                 seed: 1000 + i as u64,
             },
         })
         .collect();
+    let reference_jobs: Vec<PredictJob<'_>> = jobs
+        .iter()
+        .zip(&at_origin)
+        .map(|(j, scene)| PredictJob { scene, ..*j })
+        .collect();
     let mut worst = 0f64;
-    for job in &jobs {
+    for ((job, reference), centre) in jobs.iter().zip(&reference_jobs).zip(&centres) {
         let f = fast.predict(job.scene, job.options)?;
-        let c = candle.predict(job.scene, job.options)?;
+        let c = moved_prediction(candle.predict(reference.scene, reference.options)?, *centre);
         let d = max_diff(&f, &c);
         // largest predicted step, to judge the difference against the output's scale
         let p = job.scene.num_agents;
@@ -222,6 +272,7 @@ fn compare_on_random_scenes(
             "{label:<22} P {:>2} K {:>2} horizon {:>2}: max |fast - candle| = {d:.2e} m (largest first step {step:.2} m)",
             job.scene.num_agents, job.options.samples, job.options.horizon
         );
+        let tol = if *centre == [0.0, 0.0] { tol } else { FAR_TOL };
         assert!(
             d <= tol,
             "{label}: P {}: fast and candle differ by {d} m",
@@ -240,11 +291,17 @@ fn compare_on_random_scenes(
         }
     }
     let batched = fast.predict_batch(&jobs)?;
-    let candle_batched = candle.predict_batch(&jobs)?;
+    let candle_batched = candle.predict_batch(&reference_jobs)?;
     let again = fast.predict_batch(&jobs)?;
-    for ((b, c), a) in batched.iter().zip(&candle_batched).zip(&again) {
-        assert!(max_diff(b, c) <= tol, "{label}: batched P {}", b.num_agents);
-        worst = worst.max(max_diff(b, c));
+    for (((b, c), a), centre) in batched.iter().zip(candle_batched).zip(&again).zip(&centres) {
+        let tol = if *centre == [0.0, 0.0] { tol } else { FAR_TOL };
+        let c = moved_prediction(c, *centre);
+        assert!(
+            max_diff(b, &c) <= tol,
+            "{label}: batched P {}",
+            b.num_agents
+        );
+        worst = worst.max(max_diff(b, &c));
         assert_eq!(b, a, "{label}: a rerun differs");
     }
     // a job's forecast does not depend on what it was batched with
@@ -525,7 +582,7 @@ fn loader_default_is_fast() -> TestResult {
         9,
     )?;
     let (fast, candle) = both(&bytes)?;
-    let scene = random_scene(&mut TestRng::new(5), 8, 7);
+    let scene = random_scene(&mut TestRng::new(5), 8, 7, [0.0, 0.0], 6.0);
     let options = PredictOptions {
         samples: 20,
         horizon: 12,

@@ -31,8 +31,13 @@ impl std::ops::Add for FlopCount {
 /// Per scene (P agents, K samples, T = obs_len, L = pred_len, h = hidden sizes, H = pool_mlp_dim,
 /// B = bottleneck, C = context width, D = noise_dim, M = mlp_dim):
 /// - encoder: `P·(T·4h·2·2 + (T−1)·h·4h·2)` plus the cell's `4h`-per-unit arithmetic;
-/// - SGAN pooling: `P·H·(2·2 + 1 + 2h)` for u and v, then `P²·(H + 2·H·B)` per pair;
-///   NeuroSyM pooling: `P·2hH` for `H W1_hᵀ`, then `P²·(4T + 2·3T·H + 2·H·B)`;
+/// - SGAN pooling: `P·(2 + H·(2·2 + 1 + 2h))` for u and v, then `P²·(3H + 2·H·B)` per pair (the
+///   pair kernel forms `u_j − v_i` as a multiply-add);
+///   NeuroSyM pooling (`fast::neurosym_pool`): `P·(2T + 2hH + (T−1)·4H + H)` for the positions,
+///   `H W1_hᵀ`, the per-agent sums S and the ego term, `P²·(3H + 2·H·B)` per pair, and
+///   `P·(3H + 6H + 2)` for the self pairs (weight 1 at step 0: one step added). A pair whose weight
+///   changes within the window adds `6H + 2` per step that differs: that depends on the data and is
+///   not counted (0–46 % of the pairs of the ETH/UCY test splits have such steps);
 /// - context MLP: `P·2·(M·(h + B) + C·M)`; decoder step-0 gates: `P·(2·4h·2 + 2·C·4h) + K·2·D·4h`
 ///   and `K·P·4h` adds;
 /// - decoder: `K·P·((L−1)·2·h·4h + L·(2·2h + 2))` plus the cell's arithmetic;
@@ -60,11 +65,13 @@ pub fn flops_per_scene(cfg: &SganConfig, agents: usize, samples: usize) -> FlopC
     let (pool, b) = match cfg.pooling {
         Pooling::None => (0, 0),
         Pooling::PoolNet => (
-            p * hid * (2 * 2 + 1 + 2 * he) + p * p * (hid + 2 * hid * bott),
+            p * (2 + hid * (2 * 2 + 1 + 2 * he)) + p * p * (3 * hid + 2 * hid * bott),
             bott,
         ),
         Pooling::NeuroSym => (
-            p * 2 * he * hid + p * p * (4 * t + 2 * 3 * t * hid + 2 * hid * bott),
+            p * (2 * t + 2 * he * hid + (t - 1) * 4 * hid + hid)
+                + p * p * (3 * hid + 2 * hid * bott)
+                + p * (9 * hid + 2),
             bott,
         ),
     };

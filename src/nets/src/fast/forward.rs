@@ -5,6 +5,7 @@
 //! the decoder run in blocks of [`BLOCK`] rows through all their steps, so a block's gates and
 //! state stay in the L1 cache.
 
+use super::neurosym_pool::{PoolScene, PoolScratch, pool_scene};
 use super::simd::{dot, gemm_acc, lstm_cell, max_rows, relu, relu_sub_rows};
 use super::weights::{FastWeights, PoolWeights};
 use crate::sgan::config::{Decoding, cv_residual, noise_gate};
@@ -46,7 +47,7 @@ pub struct FastScratch {
     pool_v: Vec<f32>,
     pool_x: Vec<f32>,
     pool_y: Vec<f32>,
-    pool_in: Vec<f32>,
+    neurosym_pool: PoolScratch,
     /// `[enc_h ; pool]` per agent, `(n, h_enc + bottleneck)`.
     pub(super) ctx_in: Vec<f32>,
     /// `mlp_decoder_context` hidden layer after its ReLU, `(n, mlp)`.
@@ -72,7 +73,7 @@ pub(super) struct PoolRecord {
 impl PoolRecord {
     /// Records ego `ego`'s maximal pairs: `y` `(p, width)` the pair outputs of neighbours
     /// `first ..`, `max` the pooled row.
-    fn push_ego(&mut self, ego: usize, first: usize, y: &[f32], max: &[f32], p: usize) {
+    pub(super) fn push_ego(&mut self, ego: usize, first: usize, y: &[f32], max: &[f32], p: usize) {
         let width = max.len();
         for (c, &m) in max.iter().enumerate() {
             if m > 0.0 {
@@ -281,14 +282,29 @@ impl FastSgan {
         let mut pair_off = 0; // first pair row of the scene
         for &p in input.sizes {
             let h_s = &enc_h[off * he..(off + p) * he];
+            // the pooled row of ego i (scene index) from its pairs' second-layer outputs `y`
+            let mut pooled = |i: usize, y: &[f32]| {
+                let out = &mut ctx_in[(off + i) * in_dim + he..][..bott];
+                out.fill(0.0);
+                max_rows(y, out, p, bott);
+                if let Some(rec) = record.as_deref_mut() {
+                    rec.push_ego(off + i, off, y, out, p);
+                }
+            };
             match &w.pool {
                 PoolWeights::None => {}
                 PoolWeights::PoolNet(pw) => {
+                    // positions relative to the scene's first agent, so that u_j − v_i keeps
+                    // the small differences of nearby people in large map coordinates
                     let last = (t_len - 1) * n;
+                    let (ox, oy) = (
+                        input.obs_abs[(last + off) * 2],
+                        input.obs_abs[(last + off) * 2 + 1],
+                    );
                     let v = buf(&mut s.pool_v, p * hid);
                     for i in 0..p {
                         let at = (last + off + i) * 2;
-                        let (x, y) = (input.obs_abs[at], input.obs_abs[at + 1]);
+                        let (x, y) = (input.obs_abs[at] - ox, input.obs_abs[at + 1] - oy);
                         let vi = &mut v[i * hid..][..hid];
                         for ((o, &mx), &my) in vi.iter_mut().zip(&pw.mt[..hid]).zip(&pw.mt[hid..]) {
                             *o = x * mx + y * my;
@@ -311,48 +327,19 @@ impl FastSgan {
                         relu_sub_rows(u, &v[i * hid..][..hid], x, p, hid);
                         fill_rows(&mut y[..p * bott], &pw.b2, p);
                         gemm_acc(&x[..p * hid], p, hid, &pw.w2_t, bott, &mut y[..p * bott]);
-                        let out = &mut ctx_in[(off + i) * in_dim + he..][..bott];
-                        out.fill(0.0);
-                        max_rows(y, out, p, bott);
-                        if let Some(rec) = record.as_deref_mut() {
-                            rec.push_ego(off + i, off, y, out, p);
-                        }
+                        pooled(i, &y[..p * bott]);
                     }
                 }
                 PoolWeights::NeuroSym(nw) => {
-                    let hw = buf(&mut s.pool_u, p * hid);
-                    fill_rows(hw, &nw.b1, p);
-                    gemm_acc(h_s, p, he, &nw.w1h_t, hid, hw);
-                    let k3 = 3 * t_len;
-                    let uu = buf(&mut s.pool_in, p_max * k3);
-                    let x = buf(&mut s.pool_x, p_max * hid);
-                    let y = buf(&mut s.pool_y, p_max * bott);
-                    for i in 0..p {
-                        for j in 0..p {
-                            let wrow =
-                                &input.pair_weights[(pair_off + i * p + j) * t_len..][..t_len];
-                            let urow = &mut uu[j * k3..][..k3];
-                            for (t, &wt) in wrow.iter().enumerate() {
-                                let (ai, aj) = ((t * n + off + i) * 2, (t * n + off + j) * 2);
-                                let dx = input.obs_abs[aj] - input.obs_abs[ai];
-                                let dy = input.obs_abs[aj + 1] - input.obs_abs[ai + 1];
-                                urow[2 * t] = dx * wt;
-                                urow[2 * t + 1] = dy * wt;
-                                urow[2 * t_len + t] = wt;
-                            }
-                        }
-                        x[..p * hid].copy_from_slice(&hw[..p * hid]);
-                        gemm_acc(&uu[..p * k3], p, k3, &nw.vt, hid, &mut x[..p * hid]);
-                        relu(&mut x[..p * hid]);
-                        fill_rows(&mut y[..p * bott], &nw.b2, p);
-                        gemm_acc(&x[..p * hid], p, hid, &nw.w2_t, bott, &mut y[..p * bott]);
-                        let out = &mut ctx_in[(off + i) * in_dim + he..][..bott];
-                        out.fill(0.0);
-                        max_rows(y, out, p, bott);
-                        if let Some(rec) = record.as_deref_mut() {
-                            rec.push_ego(off + i, off, y, out, p);
-                        }
-                    }
+                    let scene = PoolScene {
+                        p,
+                        enc_h: h_s,
+                        obs_abs: input.obs_abs,
+                        n,
+                        off,
+                        weights: &input.pair_weights[pair_off * t_len..][..p * p * t_len],
+                    };
+                    pool_scene(nw, t_len, &scene, &mut s.neurosym_pool, pooled);
                 }
             }
             off += p;

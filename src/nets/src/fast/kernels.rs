@@ -290,6 +290,15 @@ pub(super) fn relu_sub_rows(u: &[f32], v_i: &[f32], out: &mut [f32], p: usize, h
     }
 }
 
+/// One hidden row of a factorised pooling layer: `out = max(a + c·(b + d), 0)` elementwise
+/// (NeuroSyM's constant-weight pair: `a = H W1_hᵀ_j + b1`, `b = S_j`, `d = Σc − S_i`, `c = w`).
+#[inline(always)]
+pub(super) fn relu_affine_row<const FMA: bool>(out: &mut [f32], [a, b, d]: [&[f32]; 3], c: f32) {
+    for (((o, &x), &y), &z) in out.iter_mut().zip(a).zip(b).zip(d) {
+        *o = madd::<FMA>(c, y + z, x).max(0.0);
+    }
+}
+
 /// `out[c] = max(out[c], max_j y[j][c])` over the `p` rows of `y` `(p, width)`.
 #[inline(always)]
 pub(super) fn max_rows(y: &[f32], out: &mut [f32], p: usize, width: usize) {

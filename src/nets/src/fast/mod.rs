@@ -23,6 +23,7 @@ mod flops;
 mod forward;
 mod kernels;
 mod madd;
+mod neurosym_pool;
 mod rational;
 pub mod simd;
 mod train;

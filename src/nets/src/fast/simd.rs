@@ -133,6 +133,11 @@ macro_rules! target_build {
             }
 
             #[target_feature(enable = $features)]
+            pub(super) fn relu_affine_row(out: &mut [f32], abd: [&[f32]; 3], c: f32) {
+                k::relu_affine_row::<true>(out, abd, c);
+            }
+
+            #[target_feature(enable = $features)]
             pub(super) fn relu(x: &mut [f32]) {
                 k::relu(x);
             }
@@ -220,6 +225,14 @@ pub(super) fn relu_sub_rows(u: &[f32], v_i: &[f32], out: &mut [f32], p: usize, h
     dispatch!(
         relu_sub_rows(u, v_i, out, p, hid),
         k::relu_sub_rows(u, v_i, out, p, hid)
+    )
+}
+
+/// `out = max(a + c·(b + d), 0)` (see [`k::relu_affine_row`]).
+pub(super) fn relu_affine_row(out: &mut [f32], abd: [&[f32]; 3], c: f32) {
+    dispatch!(
+        relu_affine_row(out, abd, c),
+        k::relu_affine_row::<false>(out, abd, c)
     )
 }
 

@@ -43,6 +43,9 @@ pub(super) struct NeuroSymWeights {
     pub w1h_t: Vec<f32>,
     /// `b1`, (hid).
     pub b1: Vec<f32>,
+    /// `Σ_{t ≥ 1} c_t`, (hid): the weight rows' part of a pair whose weight is the same at every
+    /// step after the first (`fast::neurosym_pool`).
+    pub c_sum: Vec<f32>,
     /// `W2ᵀ`, (hid, bottleneck).
     pub w2_t: Vec<f32>,
     /// `b2`, (bottleneck).
@@ -299,8 +302,9 @@ impl FastWeights {
                 let b1 = src.vec(&format!("{p}.mlp_pre_pool.0.bias"), hid)?;
                 let w2 = src.get(&format!("{p}.mlp_pre_pool.2.weight"), &[bott, hid])?;
                 let b2 = src.vec(&format!("{p}.mlp_pre_pool.2.bias"), bott)?;
-                // Vᵀ (3T, hid)
+                // Vᵀ (3T, hid) and Σ_{t ≥ 1} c_t
                 let mut vt = vec![0f32; 3 * t_len * hid];
+                let mut c_sum = vec![0f64; hid];
                 for t in 0..t_len {
                     let w1_t = w1.cols(t * emb, emb);
                     let m_t = w1_t.matmul(&wse); // (hid, 2)
@@ -309,12 +313,16 @@ impl FastWeights {
                         vt[(t * 2) * hid + h] = m_t.at(h, 0) as f32;
                         vt[(t * 2 + 1) * hid + h] = m_t.at(h, 1) as f32;
                         vt[(2 * t_len + t) * hid + h] = c_t.at(h, 0) as f32;
+                        if t > 0 {
+                            c_sum[h] += c_t.at(h, 0);
+                        }
                     }
                 }
                 PoolWeights::NeuroSym(NeuroSymWeights {
                     vt,
                     w1h_t: w1.cols(t_len * emb, he).t_f32(),
                     b1: to_f32(&b1),
+                    c_sum: to_f32(&c_sum),
                     w2_t: w2.t_f32(),
                     b2: to_f32(&b2),
                 })
