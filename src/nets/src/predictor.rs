@@ -180,6 +180,18 @@ pub trait Predictor: Send + Sync {
     /// Predicts every job; one result per job, in order. An empty scene gives an empty prediction.
     fn predict_batch(&self, jobs: &[PredictJob<'_>]) -> Result<Vec<Prediction>>;
 
+    /// [`Predictor::predict_batch`], allowed to use `threads` threads (the caller's and
+    /// `threads − 1` more) on a batch large enough to gain from them; the same predictions, bit
+    /// for bit. The default ignores `threads`.
+    fn predict_batch_wide(
+        &self,
+        jobs: &[PredictJob<'_>],
+        threads: usize,
+    ) -> Result<Vec<Prediction>> {
+        let _ = threads;
+        self.predict_batch(jobs)
+    }
+
     /// Predicts one scene.
     fn predict(&self, scene: &PreparedScene, options: PredictOptions) -> Result<Prediction> {
         let mut out = self.predict_batch(&[PredictJob { scene, options }])?;

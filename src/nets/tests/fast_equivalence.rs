@@ -205,7 +205,7 @@ fn moved_prediction(mut pred: Prediction, by: [f64; 2]) -> Prediction {
 /// it (1,000 m: the fast path's pooling forms per-agent products of positions, taken relative to
 /// one agent of the scene), one job each and all in one batch (mixed K, horizon, seed): fast and
 /// candle agree to `tol` (m), the noise reaches the output, and reruns (reused scratch) are
-/// bit-identical. The far crowd's reference is candle's forecast of the same crowd moved to the
+/// bit-identical, on one thread or two. The far crowd's reference is candle's forecast of the same crowd moved to the
 /// origin, moved back (the models are translation-equivariant; candle's SGAN pooling takes
 /// products of absolute positions and loses ~1e-4 m to their rounding out there), within
 /// [`FAR_TOL`]: f32 coordinates near 1,000 m lie on a 6.1e-5 m grid, so inputs moved there are
@@ -304,6 +304,19 @@ fn compare_on_random_scenes(
         worst = worst.max(max_diff(b, &c));
         assert_eq!(b, a, "{label}: a rerun differs");
     }
+    // two threads give the same forecasts, bit for bit (the batch has 2,316 decoder rows, the
+    // crowd alone 2,000: both above `WIDE_ROWS`)
+    assert_eq!(
+        fast.predict_batch_wide(&jobs, 2)?,
+        batched,
+        "{label}: wide batch"
+    );
+    let crowd = &jobs[4..];
+    assert_eq!(
+        fast.predict_batch_wide(crowd, 2)?,
+        fast.predict_batch(crowd)?,
+        "{label}: wide crowd"
+    );
     // a job's forecast does not depend on what it was batched with
     let single = fast.predict(jobs[2].scene, jobs[2].options)?;
     assert!(max_diff(&single, &batched[2]) <= 1e-9);

@@ -154,7 +154,7 @@ impl Default for Limits {
     fn default() -> Self {
         Self {
             max_payload_bytes: neurosym_proto::DEFAULT_MAX_PAYLOAD_BYTES,
-            max_agents: 256,
+            max_agents: 512,
             max_history_points: 1024,
             max_static_objects: 256,
             max_samples: 500,

@@ -44,7 +44,7 @@ impl Default for StreamConfig {
         Self {
             enabled: true,
             max_streams: 64,
-            max_agents: 256,
+            max_agents: 512,
             max_memory_bytes: 64 << 20,
             history_s: 8.0,
             max_points_per_agent: 256,

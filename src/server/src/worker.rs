@@ -16,11 +16,15 @@
 //! server's requests are [`Entry`](crate::entry::Entry): a zenoh query
 //! ([`Responder`](crate::reply::Responder), which decodes its payload here and sends the answer)
 //! or a stream's due forecast (which publishes it); the tests here use a channel.
+//! While another worker waits for work, a batch's forward may use its core too
+//! ([`Predictor::predict_batch_wide`](neurosym_nets::predictor::Predictor::predict_batch_wide): a
+//! single large scene's decoder rows split over two threads, the same forecast bit for bit).
 //! A panic is caught per batch: the worker lives on, and a `Responder` dropped unanswered by the
 //! unwinding answers `internal` itself.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -82,6 +86,8 @@ impl WorkerPool {
     pub fn spawn<R: Request>(ctx: Arc<WorkerContext<R>>) -> std::io::Result<Self> {
         let workers = ctx.cfg.workers.get();
         let mut handles = Vec::with_capacity(workers);
+        // workers waiting for a job: a batch may borrow their cores (`run_batch`)
+        let idle = Arc::new(AtomicUsize::new(0));
         let cores = if ctx.cfg.pin_workers {
             affinity::allowed_cores()
         } else {
@@ -89,6 +95,7 @@ impl WorkerPool {
         };
         for i in 0..workers {
             let thread_ctx = ctx.clone();
+            let thread_idle = idle.clone();
             let core = (!cores.is_empty()).then(|| cores[i % cores.len()]);
             let spawned = std::thread::Builder::new()
                 .name(format!("neurosym-worker-{i}"))
@@ -99,7 +106,7 @@ impl WorkerPool {
                             Err(e) => warn!(worker = i, core, cause = %e, "cannot pin the worker; it runs unpinned"),
                         }
                     }
-                    work(&thread_ctx)
+                    work(&thread_ctx, &thread_idle)
                 });
             match spawned {
                 Ok(handle) => handles.push(handle),
@@ -124,10 +131,14 @@ impl WorkerPool {
     }
 }
 
-fn work<R: Request>(ctx: &WorkerContext<R>) {
+fn work<R: Request>(ctx: &WorkerContext<R>, idle: &AtomicUsize) {
     // How long this worker's last forward took: the time a request still needs once taken.
     let mut last_forward = Duration::ZERO;
-    while let Some(first) = ctx.queue.pop() {
+    loop {
+        idle.fetch_add(1, Ordering::Relaxed);
+        let popped = ctx.queue.pop();
+        idle.fetch_sub(1, Ordering::Relaxed);
+        let Some(first) = popped else { break };
         let catalog = ctx.registry.snapshot();
         let model = catalog.resolve(&first.model).cloned();
         let mut batch = vec![first];
@@ -145,7 +156,20 @@ fn work<R: Request>(ctx: &WorkerContext<R>) {
         }
         let dequeued = Instant::now();
         let outcome = catch_unwind(AssertUnwindSafe(|| match model {
-            Some(model) => run_batch(&ctx.cfg, &ctx.stats, &model, batch, dequeued, last_forward),
+            Some(model) => {
+                // a worker waiting for work leaves its core to this batch's forward
+                let threads = if idle.load(Ordering::Relaxed) > 0 {
+                    2
+                } else {
+                    1
+                };
+                let timing = BatchTiming {
+                    dequeued,
+                    expected_forward: last_forward,
+                    threads,
+                };
+                run_batch(&ctx.cfg, &ctx.stats, &model, batch, timing)
+            }
             None => {
                 for job in batch {
                     let err = ServeError::UnknownModel {
@@ -237,15 +261,30 @@ fn decode_and_prepare<R: Request>(
     }
 }
 
+/// When a batch was taken and what its forward may use.
+#[derive(Debug, Clone, Copy)]
+struct BatchTiming {
+    /// When the batch left the queue.
+    dequeued: Instant,
+    /// How long this worker's last forward took (the deadline check's estimate).
+    expected_forward: Duration,
+    /// Threads the forward may use ([`neurosym_nets::predictor::Predictor::predict_batch_wide`]).
+    threads: usize,
+}
+
 #[tracing::instrument(level = "debug", skip_all, fields(model = %model.name(), size = batch.len()))]
 fn run_batch<R: Request>(
     cfg: &ServeConfig,
     stats: &ServerStats,
     model: &ServedModel,
     batch: Vec<Job<R>>,
-    dequeued: Instant,
-    expected_forward: Duration,
+    timing: BatchTiming,
 ) -> Option<Duration> {
+    let BatchTiming {
+        dequeued,
+        expected_forward,
+        threads,
+    } = timing;
     let mut ready = Vec::with_capacity(batch.len());
     for Job { mut request, .. } in batch {
         let queue_us = micros(dequeued.saturating_duration_since(request.arrived()));
@@ -266,7 +305,7 @@ fn run_batch<R: Request>(
     let spec = model.predictor.spec();
     let jobs: Vec<PredictJob<'_>> = ready.iter().map(|r| r.prepared.job()).collect();
     let started = Instant::now();
-    let result = model.predictor.predict_batch(&jobs);
+    let result = model.predictor.predict_batch_wide(&jobs, threads);
     let forward = started.elapsed();
     let inference_us = micros(forward);
     drop(jobs);
@@ -451,7 +490,12 @@ mod tests {
                 model: "m".into(),
             })
             .collect();
-        run_batch(&cfg, &stats, model, batch, Instant::now(), Duration::ZERO);
+        let timing = BatchTiming {
+            dequeued: Instant::now(),
+            expected_forward: Duration::ZERO,
+            threads: 1,
+        };
+        run_batch(&cfg, &stats, model, batch, timing);
         drop(tx);
         rx.iter().collect()
     }

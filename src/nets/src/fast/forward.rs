@@ -38,15 +38,15 @@ pub struct BatchInput<'a> {
 #[derive(Debug, Default)]
 pub struct FastScratch {
     pub(super) out_rel: Vec<f32>,
-    gates: Vec<f32>,
-    h: Vec<f32>,
-    c: Vec<f32>,
+    cell: CellBuffers,
     /// Encoder final states `(n, h_enc)`.
     pub(super) enc_h: Vec<f32>,
     pool_u: Vec<f32>,
     pool_v: Vec<f32>,
     pool_x: Vec<f32>,
     pool_y: Vec<f32>,
+    /// NeuroSyM pooling's pooled rows of one scene, `(p, bottleneck)`.
+    pool_out: Vec<f32>,
     neurosym_pool: PoolScratch,
     /// `[enc_h ; pool]` per agent, `(n, h_enc + bottleneck)`.
     pub(super) ctx_in: Vec<f32>,
@@ -164,7 +164,7 @@ impl FastSgan {
     ) -> Result<&'s [f32]> {
         let BatchDims { n, total_k, rows } = self.check_input(input)?;
         self.encode(input, n, scratch);
-        self.pool_and_context(input, n, scratch, None);
+        self.pool_and_context(input, n, scratch, None, None);
         self.decode(input, n, total_k, rows, scratch);
         Ok(&scratch.out_rel[..rows * input.steps * 2])
     }
@@ -225,7 +225,7 @@ impl FastSgan {
     ) -> &'s [f32] {
         let BatchDims { n, total_k, rows } = dims;
         record.active.clear();
-        self.pool_and_context(input, n, scratch, Some(record));
+        self.pool_and_context(input, n, scratch, Some(record), None);
         self.decode(input, n, total_k, rows, scratch);
         &scratch.out_rel[..rows * input.steps * 2]
     }
@@ -235,9 +235,9 @@ impl FastSgan {
         let w = &self.w;
         let (he, g4) = (w.h_enc, 4 * w.h_enc);
         let enc_h = buf(&mut s.enc_h, n * he);
-        let gates = buf(&mut s.gates, BLOCK * g4);
-        let h = buf(&mut s.h, BLOCK * he);
-        let c = buf(&mut s.c, BLOCK * he);
+        let gates = buf(&mut s.cell.gates, BLOCK * g4);
+        let h = buf(&mut s.cell.h, BLOCK * he);
+        let c = buf(&mut s.cell.c, BLOCK * he);
         let mut r0 = 0;
         while r0 < n {
             let b = BLOCK.min(n - r0);
@@ -268,6 +268,7 @@ impl FastSgan {
         n: usize,
         s: &mut FastScratch,
         mut record: Option<&mut PoolRecord>,
+        mut helper: Option<&mut PoolScratch>,
     ) {
         let w = &self.w;
         let (he, t_len, bott, hid) = (w.h_enc, w.obs_len, w.bottleneck, w.pool_hid);
@@ -282,15 +283,6 @@ impl FastSgan {
         let mut pair_off = 0; // first pair row of the scene
         for &p in input.sizes {
             let h_s = &enc_h[off * he..(off + p) * he];
-            // the pooled row of ego i (scene index) from its pairs' second-layer outputs `y`
-            let mut pooled = |i: usize, y: &[f32]| {
-                let out = &mut ctx_in[(off + i) * in_dim + he..][..bott];
-                out.fill(0.0);
-                max_rows(y, out, p, bott);
-                if let Some(rec) = record.as_deref_mut() {
-                    rec.push_ego(off + i, off, y, out, p);
-                }
-            };
             match &w.pool {
                 PoolWeights::None => {}
                 PoolWeights::PoolNet(pw) => {
@@ -324,10 +316,15 @@ impl FastSgan {
                     let x = buf(&mut s.pool_x, p_max * hid);
                     let y = buf(&mut s.pool_y, p_max * bott);
                     for i in 0..p {
+                        let out = &mut ctx_in[(off + i) * in_dim + he..][..bott];
                         relu_sub_rows(u, &v[i * hid..][..hid], x, p, hid);
                         fill_rows(&mut y[..p * bott], &pw.b2, p);
                         gemm_acc(&x[..p * hid], p, hid, &pw.w2_t, bott, &mut y[..p * bott]);
-                        pooled(i, &y[..p * bott]);
+                        out.fill(0.0);
+                        max_rows(y, out, p, bott);
+                        if let Some(rec) = record.as_deref_mut() {
+                            rec.push_ego(off + i, off, y, out, p);
+                        }
                     }
                 }
                 PoolWeights::NeuroSym(nw) => {
@@ -339,7 +336,13 @@ impl FastSgan {
                         off,
                         weights: &input.pair_weights[pair_off * t_len..][..p * p * t_len],
                     };
-                    pool_scene(nw, t_len, &scene, &mut s.neurosym_pool, pooled);
+                    let rows = buf(&mut s.pool_out, p * bott);
+                    let rec = record.as_deref_mut();
+                    let helper = helper.as_deref_mut();
+                    pool_scene(nw, t_len, &scene, &mut s.neurosym_pool, helper, rows, rec);
+                    for (i, row) in rows.chunks_exact(bott).enumerate() {
+                        ctx_in[(off + i) * in_dim + he..][..bott].copy_from_slice(row);
+                    }
                 }
             }
             off += p;
@@ -389,9 +392,27 @@ impl FastSgan {
         rows: usize,
         s: &mut FastScratch,
     ) {
+        self.decode_setup(input, total_k, rows, s);
+        let out = buf(&mut s.out_rel, rows * input.steps * 2);
+        let rows_view = DecoderRows {
+            dec_p: &s.dec_p[..n * 4 * self.w.h_dec],
+            dec_q: &s.dec_q[..total_k * 4 * self.w.h_dec],
+            agent: &s.row_agent[..rows],
+            noise: &s.row_noise[..rows],
+        };
+        self.decode_rows(input, n, &rows_view, 0..rows, out, &mut s.cell);
+    }
+
+    /// The decoder's per-sample step-0 gates `W_hh,z z` and every row's agent and noise indices.
+    fn decode_setup(
+        &self,
+        input: &BatchInput<'_>,
+        total_k: usize,
+        rows: usize,
+        s: &mut FastScratch,
+    ) {
         let w = &self.w;
-        let (hd, g4, nd, steps) = (w.h_dec, 4 * w.h_dec, w.noise_dim, input.steps);
-        // Step-0 gates, per-sample part: W_hh,z z.
+        let (g4, nd) = (4 * w.h_dec, w.noise_dim);
         let dec_q = buf(&mut s.dec_q, total_k * g4);
         dec_q.fill(0.0);
         gemm_acc(input.noise, total_k, nd, &w.dec_whh_z_t, g4, dec_q);
@@ -409,26 +430,38 @@ impl FastSgan {
             }
             off += p as u32;
         }
-        debug_assert_eq!(off as usize, n);
-        let dec_p = &s.dec_p[..n * g4];
-        let out = buf(&mut s.out_rel, rows * steps * 2);
-        let gates = buf(&mut s.gates, BLOCK * g4);
-        let h = buf(&mut s.h, BLOCK * hd);
-        let c = buf(&mut s.c, BLOCK * hd);
+    }
+
+    /// Decoder rows `range` (block-aligned at its start) into `out` `(range.len(), steps, 2)`.
+    fn decode_rows(
+        &self,
+        input: &BatchInput<'_>,
+        n: usize,
+        view: &DecoderRows<'_>,
+        range: std::ops::Range<usize>,
+        out: &mut [f32],
+        cell: &mut CellBuffers,
+    ) {
+        let w = &self.w;
+        let (hd, g4, steps) = (w.h_dec, 4 * w.h_dec, input.steps);
+        let gates = buf(&mut cell.gates, BLOCK * g4);
+        let h = buf(&mut cell.h, BLOCK * hd);
+        let c = buf(&mut cell.c, BLOCK * hd);
         let (wx, wy) = (&w.w_pos[..hd], &w.w_pos[hd..2 * hd]);
-        let mut r0 = 0;
-        while r0 < rows {
-            let b = BLOCK.min(rows - r0);
+        let mut r0 = range.start;
+        while r0 < range.end {
+            let b = BLOCK.min(range.end - r0);
             for r in 0..b {
-                let agent = row_agent[r0 + r] as usize;
-                let pa = &dec_p[agent * g4..][..g4];
-                let qk = &dec_q[row_noise[r0 + r] as usize * g4..][..g4];
+                let agent = view.agent[r0 + r] as usize;
+                let pa = &view.dec_p[agent * g4..][..g4];
+                let qk = &view.dec_q[view.noise[r0 + r] as usize * g4..][..g4];
                 let gate = self.noise_gate(input, n, agent);
                 for ((o, &x), &y) in gates[r * g4..][..g4].iter_mut().zip(pa).zip(qk) {
                     *o = x + gate * y;
                 }
             }
             c[..b * hd].fill(0.0);
+            let base = r0 - range.start;
             for t in 0..steps {
                 if t > 0 {
                     fill_rows(&mut gates[..b * g4], &w.dec_fold_bias, b);
@@ -437,17 +470,17 @@ impl FastSgan {
                 lstm_cell(&gates[..b * g4], &mut c[..b * hd], &mut h[..b * hd], b, hd);
                 for r in 0..b {
                     let hr = &h[r * hd..][..hd];
-                    let at = ((r0 + r) * steps + t) * 2;
+                    let at = ((base + r) * steps + t) * 2;
                     out[at] = dot(hr, wx) + w.b_pos[0];
                     out[at + 1] = dot(hr, wy) + w.b_pos[1];
                 }
             }
             if w.decoding == Decoding::CvResidual {
                 let last = (w.obs_len - 1) * n;
-                for r in r0..r0 + b {
-                    let at = (last + row_agent[r] as usize) * 2;
+                for r in 0..b {
+                    let at = (last + view.agent[r0 + r] as usize) * 2;
                     let v = [input.obs_rel[at], input.obs_rel[at + 1]];
-                    for o in out[r * steps * 2..][..steps * 2].chunks_exact_mut(2) {
+                    for o in out[(base + r) * steps * 2..][..steps * 2].chunks_exact_mut(2) {
                         let d = cv_residual(v, [o[0], o[1]]);
                         (o[0], o[1]) = (d[0], d[1]);
                     }
@@ -456,4 +489,61 @@ impl FastSgan {
             r0 += b;
         }
     }
+
+    /// [`FastSgan::forward`] with the work split between this thread and one more (a scoped
+    /// thread with its own buffers in `helper`) when the batch has at least [`WIDE_ROWS`] decoder
+    /// rows: the decoder's rows, and the egos of NeuroSyM pooling's large scenes. Every row is
+    /// computed by the same code on the same inputs, so the result is bit-identical to
+    /// [`FastSgan::forward`].
+    pub fn forward_wide<'s>(
+        &self,
+        input: &BatchInput<'_>,
+        scratch: &'s mut FastScratch,
+        helper: &mut FastScratch,
+    ) -> Result<&'s [f32]> {
+        let BatchDims { n, total_k, rows } = self.check_input(input)?;
+        if rows < WIDE_ROWS {
+            return self.forward(input, scratch);
+        }
+        self.encode(input, n, scratch);
+        self.pool_and_context(input, n, scratch, None, Some(&mut helper.neurosym_pool));
+        self.decode_setup(input, total_k, rows, scratch);
+        let s = &mut *scratch;
+        let out = buf(&mut s.out_rel, rows * input.steps * 2);
+        let g4 = 4 * self.w.h_dec;
+        let view = DecoderRows {
+            dec_p: &s.dec_p[..n * g4],
+            dec_q: &s.dec_q[..total_k * g4],
+            agent: &s.row_agent[..rows],
+            noise: &s.row_noise[..rows],
+        };
+        let mid = (rows / 2).div_ceil(BLOCK) * BLOCK;
+        let (first, second) = out.split_at_mut(mid * input.steps * 2);
+        let cell = &mut s.cell;
+        std::thread::scope(|sc| {
+            sc.spawn(|| self.decode_rows(input, n, &view, mid..rows, second, &mut helper.cell));
+            self.decode_rows(input, n, &view, 0..mid, first, cell);
+        });
+        Ok(&scratch.out_rel[..rows * input.steps * 2])
+    }
+}
+
+/// Decoder rows at least this many are split across two threads by [`FastSgan::forward_wide`]
+/// (below, a thread's start costs more than it saves).
+pub const WIDE_ROWS: usize = 512;
+
+/// What every decoder row reads: per-agent and per-sample step-0 gates, the row's indices.
+struct DecoderRows<'a> {
+    dec_p: &'a [f32],
+    dec_q: &'a [f32],
+    agent: &'a [u32],
+    noise: &'a [u32],
+}
+
+/// An LSTM block's gates and states, `(BLOCK, 4h)` and `(BLOCK, h)`.
+#[derive(Debug, Default)]
+pub(super) struct CellBuffers {
+    gates: Vec<f32>,
+    h: Vec<f32>,
+    c: Vec<f32>,
 }

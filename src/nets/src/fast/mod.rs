@@ -35,7 +35,7 @@ use std::sync::Mutex;
 use candle_core::Tensor;
 
 pub use flops::{FlopCount, flops_per_scene, train_step_flops};
-pub use forward::{BatchInput, FastScratch, FastSgan};
+pub use forward::{BatchInput, FastScratch, FastSgan, WIDE_ROWS};
 pub use train::{FastGeneratorStep, LossWeights, StepOutput, TrainBatch, TrainBuffers};
 
 use crate::model_file::ModelFileError;
@@ -168,8 +168,15 @@ impl FastSganPredictor {
         Ok(steps)
     }
 
-    /// Runs the live jobs of `s.input` and fills their predictions in `out`.
-    fn run(&self, jobs: &[PredictJob<'_>], s: &mut Scratch, out: &mut [Prediction]) -> Result<()> {
+    /// Runs the live jobs of `s.input` and fills their predictions in `out`; with a `helper`
+    /// scratch set, a large batch's decoder runs on two threads ([`FastSgan::forward_wide`]).
+    fn run(
+        &self,
+        jobs: &[PredictJob<'_>],
+        s: &mut Scratch,
+        helper: Option<&mut Scratch>,
+        out: &mut [Prediction],
+    ) -> Result<()> {
         let steps = self.flatten(jobs, &mut s.input)?;
         let b = &s.input;
         let input = BatchInput {
@@ -181,7 +188,12 @@ impl FastSganPredictor {
             noise: &b.noise,
             steps,
         };
-        let rel = self.model.forward(&input, &mut s.work)?;
+        let rel = match helper {
+            Some(helper) => self
+                .model
+                .forward_wide(&input, &mut s.work, &mut helper.work)?,
+            None => self.model.forward(&input, &mut s.work)?,
+        };
         // Row-major output: row `row` at step t is at (row·steps + t)·2.
         let rel_at = |row: usize, t: usize| {
             let at = (row * steps + t) * 2;
@@ -209,6 +221,14 @@ impl Predictor for FastSganPredictor {
     }
 
     fn predict_batch(&self, jobs: &[PredictJob<'_>]) -> Result<Vec<Prediction>> {
+        self.predict_batch_wide(jobs, 1)
+    }
+
+    fn predict_batch_wide(
+        &self,
+        jobs: &[PredictJob<'_>],
+        threads: usize,
+    ) -> Result<Vec<Prediction>> {
         for job in jobs {
             check_job(&self.spec, job)?;
         }
@@ -221,8 +241,12 @@ impl Predictor for FastSganPredictor {
         s.input
             .live
             .extend((0..jobs.len()).filter(|&i| jobs[i].scene.num_agents > 0));
-        let result = self.run(jobs, &mut s, &mut out);
+        let mut helper = (threads > 1).then(|| self.take_scratch());
+        let result = self.run(jobs, &mut s, helper.as_mut(), &mut out);
         self.return_scratch(s);
+        if let Some(h) = helper {
+            self.return_scratch(h);
+        }
         result.map(|()| out)
     }
 }

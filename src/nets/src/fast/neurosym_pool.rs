@@ -16,7 +16,8 @@
 //! first layer to float rounding (`tests/fast_equivalence.rs` checks forecasts to 1e-5 m, with
 //! coordinates far from the origin too).
 
-use super::simd::{gemm_acc, relu, relu_affine_row};
+use super::forward::PoolRecord;
+use super::simd::{gemm_acc, max_rows, relu, relu_affine_row};
 use super::weights::NeuroSymWeights;
 
 /// One scene as NeuroSyM pooling reads it.
@@ -43,15 +44,35 @@ pub(super) struct PoolScratch {
     hw: Vec<f32>,
     /// `S_a`, `(p, hid)`.
     s: Vec<f32>,
+    /// Positions relative to the scene's first agent at the last observed step, `(T, p, 2)`.
+    pos: Vec<f32>,
+    /// One thread's buffers of the ego loop.
+    ego: EgoScratch,
+}
+
+/// The ego loop's buffers (one set per thread).
+#[derive(Debug, Default)]
+struct EgoScratch {
     /// `Σ_{t≥1} c_t − S_i` of the current ego, `(hid)`.
     dm: Vec<f32>,
     /// The current ego's first-layer rows after their ReLU, `(p, hid)`.
     x: Vec<f32>,
     /// Second-layer outputs of the current ego's pairs, `(p, bottleneck)`.
     y: Vec<f32>,
-    /// Positions relative to the scene's first agent at the last observed step, `(T, p, 2)`.
-    pos: Vec<f32>,
 }
+
+/// What every ego reads: the per-agent terms of the scene.
+struct AgentTerms<'a> {
+    /// `H W1_hᵀ + b1`, `(p, hid)`.
+    hw: &'a [f32],
+    /// `S_a`, `(p, hid)`.
+    sums: &'a [f32],
+    /// Centred positions, `(T, p, 2)`.
+    pos: &'a [f32],
+}
+
+/// Egos at least this many are split across two threads when [`pool_scene`] has a helper.
+const WIDE_EGOS: usize = 32;
 
 /// `v[..len]`, growing `v` if needed (contents unspecified).
 fn buf(v: &mut Vec<f32>, len: usize) -> &mut [f32] {
@@ -61,32 +82,71 @@ fn buf(v: &mut Vec<f32>, len: usize) -> &mut [f32] {
     &mut v[..len]
 }
 
-/// NeuroSyM pooling's pair outputs, ego by ego: calls `emit(i, y)` with `y` `(p, bottleneck)` the
-/// second layer (before the max over neighbours) of ego `i`'s pairs, neighbours in scene order.
+/// NeuroSyM pooling of one scene: `out` `(p, bottleneck)` gets each ego's pooled row (the max over
+/// its neighbours of the second layer, and 0); `record` the pairs that carry the maxima. With a
+/// `helper` scratch set (and no record), a scene of at least [`WIDE_EGOS`] agents splits its egos
+/// between this thread and a scoped one: each ego's row is computed by the same code either way.
 pub(super) fn pool_scene(
     nw: &NeuroSymWeights,
     t_len: usize,
     scene: &PoolScene<'_>,
     s: &mut PoolScratch,
-    mut emit: impl FnMut(usize, &[f32]),
+    helper: Option<&mut PoolScratch>,
+    out: &mut [f32],
+    record: Option<&mut PoolRecord>,
 ) {
     let p = scene.p;
     let hid = nw.b1.len();
     let bott = nw.b2.len();
     let he = nw.w1h_t.len() / hid;
-    let hw = buf(&mut s.hw, p * hid);
+    let PoolScratch {
+        hw,
+        s: sums,
+        pos,
+        ego,
+    } = s;
+    let hw = buf(hw, p * hid);
     for row in hw.chunks_exact_mut(hid) {
         row.copy_from_slice(&nw.b1);
     }
     gemm_acc(scene.enc_h, p, he, &nw.w1h_t, hid, hw);
-    let pos = centred_positions(scene, t_len, &mut s.pos);
-    let sums = buf(&mut s.s, p * hid);
+    let pos = centred_positions(scene, t_len, pos);
+    let sums = buf(sums, p * hid);
     agent_sums(nw, t_len, pos, p, sums);
-    let (hw, sums) = (&s.hw[..p * hid], &s.s[..p * hid]);
+    let terms = AgentTerms { hw, sums, pos };
+    match helper {
+        Some(helper) if record.is_none() && p >= WIDE_EGOS => {
+            let mid = p / 2;
+            let (first, second) = out.split_at_mut(mid * bott);
+            let (terms, theirs) = (&terms, &mut helper.ego);
+            std::thread::scope(|sc| {
+                sc.spawn(|| egos(nw, t_len, scene, terms, mid..p, theirs, second, None));
+                egos(nw, t_len, scene, terms, 0..mid, ego, first, None);
+            });
+        }
+        _ => egos(nw, t_len, scene, &terms, 0..p, ego, out, record),
+    }
+}
+
+/// Pooled rows of the egos `range` into `out` `(range.len(), bottleneck)`.
+#[allow(clippy::too_many_arguments)] // one thread's share of `pool_scene`
+fn egos(
+    nw: &NeuroSymWeights,
+    t_len: usize,
+    scene: &PoolScene<'_>,
+    terms: &AgentTerms<'_>,
+    range: std::ops::Range<usize>,
+    s: &mut EgoScratch,
+    out: &mut [f32],
+    mut record: Option<&mut PoolRecord>,
+) {
+    let p = scene.p;
+    let (hid, bott) = (nw.b1.len(), nw.b2.len());
+    let AgentTerms { hw, sums, pos } = *terms;
     let dm = buf(&mut s.dm, hid);
     let x = buf(&mut s.x, p * hid);
     let y = buf(&mut s.y, p * bott);
-    for i in 0..p {
+    for i in range.clone() {
         for ((d, &cs), &si) in dm.iter_mut().zip(&nw.c_sum).zip(&sums[i * hid..][..hid]) {
             *d = cs - si;
         }
@@ -114,7 +174,12 @@ pub(super) fn pool_scene(
             row.copy_from_slice(&nw.b2);
         }
         gemm_acc(x, p, hid, &nw.w2_t, bott, y);
-        emit(i, y);
+        let pooled = &mut out[(i - range.start) * bott..][..bott];
+        pooled.fill(0.0);
+        max_rows(y, pooled, p, bott);
+        if let Some(rec) = record.as_deref_mut() {
+            rec.push_ego(scene.off + i, scene.off, y, pooled, p);
+        }
     }
 }
 

@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# The crowd curve through the server (docs/performance.md, "Crowds"): for each server binary given,
+# in alternating rounds, one replica on loopback and the load tester on the same 2 cores; single
+# queries on an idle server (concurrency 1) for N = 1, 10, 30, 100, 256, 512 agents, and closed
+# loops at N = 10 (16 in flight) and N = 100 (8 in flight); the default model, K = 20, horizon 12.
+# Training processes are paused (SIGSTOP) and resumed after. An old server's `max_agents` may stop
+# at 256: its N = 512 rows then read `bad_request`.
+# Usage: scripts/perf-crowd.sh OUT_DIR ROUNDS LABEL=SERVER_BIN [LABEL=SERVER_BIN ...]
+set -u
+cd "$(dirname "$0")/.."
+out=$1; rounds=$2; shift 2; mkdir -p "$out"
+pids=$(pgrep -f " train (sgan|darnn) " | tr '\n' ' ')
+[ -n "$pids" ] && kill -STOP $pids
+L="target/release/neurosym load --format json --duration 5 --warmup 1 --samples 20"
+for round in $(seq 1 "$rounds"); do
+  for spec in "$@"; do
+    label=${spec%%=*}; bin=${spec#*=}
+    "$bin" -l tcp/127.0.0.1:7447 > "$out/server-$label.log" 2>&1 & srv=$!
+    sleep 5
+    for n in 1 10 30 100 256 512; do
+      $L --agents $n --concurrency 1 > "$out/$label-r$round-idle-n$n.json" 2>>"$out/err.log"
+    done
+    $L --agents 10 --concurrency 16 > "$out/$label-r$round-sat-n10.json" 2>>"$out/err.log"
+    $L --agents 100 --concurrency 8 > "$out/$label-r$round-sat-n100.json" 2>>"$out/err.log"
+    kill -TERM $srv; wait $srv
+  done
+done
+[ -n "$pids" ] && kill -CONT $pids
+python3 - "$out" <<'P'
+import json, glob, sys, re, statistics
+rows = {}
+for f in glob.glob(sys.argv[1] + '/*-r*-*.json'):
+    m = re.match(r'(.+)-r(\d+)-(idle|sat)-n(\d+)\.json', f.split('/')[-1])
+    try:
+        d = json.load(open(f))
+    except ValueError:
+        continue
+    key = (m.group(3), int(m.group(4)), m.group(1))
+    lat = d.get('latency_us') or {}
+    rows.setdefault(key, []).append((d.get('ok_per_s', 0), lat.get('p50'), lat.get('p99')))
+print('| run | N | server | scenes/s (median of rounds) | p50 ms | p99 ms |')
+print('|---|---:|---|---:|---:|---:|')
+for (kind, n, label), v in sorted(rows.items()):
+    ok = statistics.median(x[0] for x in v)
+    p50 = statistics.median((x[1] or 0) for x in v) / 1000
+    p99 = statistics.median((x[2] or 0) for x in v) / 1000
+    print(f'| {kind} | {n} | {label} | {ok:,.0f} | {p50:.1f} | {p99:.1f} |')
+P
