@@ -24,6 +24,8 @@ fn config(drive: Drive, requests: u64, duration: Duration, warmup: Duration) -> 
             model: "cv".into(),
             samples: Some(5),
             horizon: Some(8),
+            modes: None,
+            draws: None,
             seed: 3,
             requests,
             duration,

@@ -41,6 +41,10 @@ pub struct Plan {
     pub samples: Option<u32>,
     /// Horizon in steps (`None`: the model's).
     pub horizon: Option<u32>,
+    /// Per-person modes K (`None`: none).
+    pub modes: Option<u32>,
+    /// Joint draws M of the modes (`None`: the server's).
+    pub draws: Option<u32>,
     /// Seed put in every request, so that every forecast is reproducible.
     pub seed: u64,
     /// Most queries to send.
@@ -60,6 +64,8 @@ impl Plan {
         snapshot.options.samples = self.samples;
         snapshot.options.horizon = self.horizon.map(Horizon::Steps);
         snapshot.options.seed = Some(self.seed);
+        snapshot.options.modes = self.modes;
+        snapshot.options.draws = self.draws;
         Some(snapshot)
     }
 }
@@ -220,6 +226,8 @@ mod tests {
             model: "cv".into(),
             samples: Some(5),
             horizon: Some(8),
+            modes: Some(6),
+            draws: Some(50),
             seed: 11,
             requests: 10,
             duration: Duration::from_secs(1),
@@ -231,6 +239,7 @@ mod tests {
         assert_eq!(r.options.samples, Some(5));
         assert_eq!(r.options.horizon, Some(Horizon::Steps(8)));
         assert_eq!(r.options.seed, Some(11));
+        assert_eq!((r.options.modes, r.options.draws), (Some(6), Some(50)));
         assert!(plan.request(&[], 0).is_none());
     }
 }

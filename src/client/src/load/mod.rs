@@ -148,6 +148,12 @@ pub struct LoadArgs {
     /// Horizon in model steps [default: the model's].
     #[arg(long)]
     pub horizon: Option<u32>,
+    /// Per-person modes K asked for in every query [default: none, joint samples only].
+    #[arg(long)]
+    pub modes: Option<u32>,
+    /// Joint draws M the modes are reduced from [default: the server's `modes.draws`].
+    #[arg(long, requires = "modes")]
+    pub draws: Option<u32>,
     /// Model to query (a name, an alias, or `default`).
     #[arg(long, default_value = "default")]
     pub model: String,
@@ -243,6 +249,8 @@ impl LoadArgs {
                 model: self.model.clone(),
                 samples: self.samples,
                 horizon: self.horizon,
+                modes: self.modes,
+                draws: self.draws,
                 seed: self.seed,
                 requests: self.requests.unwrap_or(MAX_REQUESTS),
                 duration: self.duration,
@@ -298,6 +306,8 @@ pub async fn run_load(client: &Client, cfg: LoadConfig) -> anyhow::Result<Report
         scenes: cfg.scenes_desc,
         samples: cfg.plan.samples,
         horizon: cfg.plan.horizon,
+        modes: cfg.plan.modes,
+        draws: cfg.plan.draws,
         warmup_s: cfg.warmup.as_secs_f64(),
     };
     Ok(Report::new(run, &outcome.recorder, outcome.elapsed, server))

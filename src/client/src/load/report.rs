@@ -34,6 +34,10 @@ pub struct RunInfo {
     pub samples: Option<u32>,
     /// Horizon in steps asked for (`None`: the model's).
     pub horizon: Option<u32>,
+    /// Per-person modes K asked for (`None`: none).
+    pub modes: Option<u32>,
+    /// Joint draws M asked for (`None`: the server's).
+    pub draws: Option<u32>,
     /// Warm-up before measuring, seconds.
     pub warmup_s: f64,
 }
@@ -106,12 +110,16 @@ impl Report {
         let opt = |v: Option<u32>| v.map_or("server default".to_string(), |v| v.to_string());
         writeln!(
             out,
-            "neurosym load: {drive}, model {}, {}, {}, K {}, horizon {}",
+            "neurosym load: {drive}, model {}, {}, {}, K {}, horizon {}{}",
             r.model,
             r.codec,
             r.scenes,
             opt(r.samples),
-            opt(r.horizon)
+            opt(r.horizon),
+            r.modes.map_or(String::new(), |k| format!(
+                ", modes {k} from {} draws",
+                opt(r.draws)
+            ))
         )?;
         writeln!(
             out,
@@ -226,6 +234,8 @@ mod tests {
             scenes: "1 synthetic scene of 2 agents".into(),
             samples: Some(20),
             horizon: None,
+            modes: None,
+            draws: None,
             warmup_s: 0.0,
         };
         let report = Report::new(run, &rec, Duration::from_secs(2), None);
