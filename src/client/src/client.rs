@@ -17,6 +17,10 @@
 //! were before, waits up to one timeout for a replica to (re)appear before it is sent again:
 //! this is what carries a query over a router restart or the restart of the only replica.
 //!
+//! A replica with queries out and no reply for a fifth of a second ([`crate::silence`]: a cut
+//! link, a frozen host) is passed over by new predicts until it answers again, so only the
+//! queries already sent to it wait for their timeout.
+//!
 //! Every query uses `ConsolidationMode::None`, so the reply is handed over the moment it
 //! arrives instead of when the query completes (anchors §5), and takes the first reply: the
 //! server sends exactly one.
@@ -31,11 +35,13 @@ use neurosym_proto::{
 use tracing::{debug, instrument};
 use zenoh::bytes::{Encoding, ZBytes};
 use zenoh::handlers::FifoChannelHandler;
+use zenoh::qos::CongestionControl;
 use zenoh::query::{ConsolidationMode, QueryTarget, Reply, ReplyError};
 
 use crate::discovery::Discovery;
 use crate::error::{ClientError, Result};
 use crate::options::ClientOptions;
+use crate::silence::Silences;
 use crate::stream::StreamHandle;
 
 /// Extra wait past the query timeout before the client gives up on zenoh's own timeout reply.
@@ -73,6 +79,7 @@ struct Inner {
     opts: ClientOptions,
     limits: DecodeLimits,
     discovery: Option<Discovery>,
+    silences: Silences,
 }
 
 impl Client {
@@ -91,6 +98,7 @@ impl Client {
                 session,
                 opts,
                 discovery,
+                silences: Silences::default(),
             }),
         })
     }
@@ -317,10 +325,20 @@ impl Client {
     /// The target of the next attempt: the next replica in turn not yet tried, else the
     /// shared key.
     fn pick(&self, tried: &[String]) -> Target {
-        self.inner
-            .discovery
-            .as_ref()
-            .and_then(|d| d.next(tried))
+        let Some(discovery) = self.inner.discovery.as_ref() else {
+            return Target::Shared;
+        };
+        let known = discovery.replicas();
+        self.inner.silences.retain(&known);
+        let mut avoid = self.inner.silences.silent(std::time::Instant::now());
+        if !avoid.is_empty() {
+            avoid.extend_from_slice(tried);
+            if let Some(zid) = discovery.next(&avoid) {
+                return Target::Replica(zid);
+            }
+        }
+        discovery
+            .next(tried)
             .map_or(Target::Shared, Target::Replica)
     }
 
@@ -375,6 +393,35 @@ impl Client {
 
     /// One predict query at `target`, waiting up to `timeout` for its reply.
     async fn attempt(
+        &self,
+        target: &Target,
+        model: &str,
+        payload: &ZBytes,
+        timeout: Duration,
+    ) -> Result<Forecast> {
+        let zid = match target {
+            Target::Replica(zid) => Some(zid.as_str()),
+            Target::Shared => None,
+        };
+        if let Some(zid) = zid {
+            self.inner.silences.sent(zid, std::time::Instant::now());
+        }
+        let result = self.attempt_once(target, model, payload, timeout).await;
+        if let Some(zid) = zid {
+            // heard from it: a forecast or any reply; a timeout or no route is silence
+            let replied = !matches!(
+                result,
+                Err(ClientError::Timeout { .. } | ClientError::NoReply { .. })
+            );
+            self.inner
+                .silences
+                .ended(zid, replied, std::time::Instant::now());
+        }
+        result
+    }
+
+    /// The query of [`Client::attempt`].
+    async fn attempt_once(
         &self,
         target: &Target,
         model: &str,
@@ -437,11 +484,15 @@ impl Client {
         target: QueryTarget,
         timeout: Duration,
     ) -> Result<FifoChannelHandler<Reply>> {
+        // Dropped, not blocked, where a link's queue is full: a blocked query holds up every
+        // message behind it on the router (a replica whose link is cut would stall the other
+        // replicas' queries until its lease expires); a dropped one times out and is retried.
         let mut get = self
             .inner
             .session
             .get(key)
             .consolidation(ConsolidationMode::None)
+            .congestion_control(CongestionControl::Drop)
             .target(target)
             .timeout(timeout);
         if let Some((payload, codec)) = payload {

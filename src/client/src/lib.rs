@@ -34,6 +34,7 @@ pub mod discovery;
 pub mod error;
 pub mod load;
 pub mod options;
+pub mod silence;
 pub mod stream;
 pub use neurosym_proto::zenoh_args;
 
