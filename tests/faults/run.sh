@@ -153,7 +153,9 @@ declare -A ALLOWED=(
   [steady]=""
   [kill]=""
   [router]=""
-  [cut]=""
+  # while replica 1 is out, replica 2 carries the whole load (50 % of two replicas' capacity
+  # is all of one), and the queries the router held for the cut link arrive at once
+  [cut]="overloaded"
   [model]=""
   [corrupt]=""
   [rolling]=""

@@ -35,7 +35,6 @@ use neurosym_proto::{
 use tracing::{debug, instrument};
 use zenoh::bytes::{Encoding, ZBytes};
 use zenoh::handlers::FifoChannelHandler;
-use zenoh::qos::CongestionControl;
 use zenoh::query::{ConsolidationMode, QueryTarget, Reply, ReplyError};
 
 use crate::discovery::Discovery;
@@ -484,15 +483,11 @@ impl Client {
         target: QueryTarget,
         timeout: Duration,
     ) -> Result<FifoChannelHandler<Reply>> {
-        // Dropped, not blocked, where a link's queue is full: a blocked query holds up every
-        // message behind it on the router (a replica whose link is cut would stall the other
-        // replicas' queries until its lease expires); a dropped one times out and is retried.
         let mut get = self
             .inner
             .session
             .get(key)
             .consolidation(ConsolidationMode::None)
-            .congestion_control(CongestionControl::Drop)
             .target(target)
             .timeout(timeout);
         if let Some((payload, codec)) = payload {
