@@ -7,7 +7,8 @@
 //! left without a reply. Replying drops the `Query`, which tells zenoh the query is complete.
 //!
 //! Every error reply is logged here, once, with its request id, code and model ([`log_error`]):
-//! `error` for `internal`, `info` for the rest (docs/operations.md, "Logs").
+//! `error` for `internal`, `debug` for `overloaded` (load shedding: counted in stats and
+//! metrics), `info` for the rest (docs/operations.md, "Logs").
 
 use std::borrow::Cow;
 use std::sync::Arc;
@@ -15,7 +16,7 @@ use std::time::Instant;
 
 use neurosym_proto::{Codec, ErrorCode, ErrorReply, Forecast, Snapshot};
 use serde::Serialize;
-use tracing::{error, info, warn};
+use tracing::{debug, error, info, warn};
 use zenoh::Wait;
 use zenoh::query::Query;
 
@@ -199,10 +200,16 @@ impl Responder {
 /// The one log line of an error reply.
 fn log_error(reply: &ErrorReply, model: &str) {
     let (request_id, code, message) = (&reply.request_id, reply.code.as_str(), &reply.message);
-    if reply.code == ErrorCode::Internal {
-        error!(request_id = %request_id, code, model, detail = %message, "error reply");
-    } else {
-        info!(request_id = %request_id, code, model, detail = %message, "error reply");
+    match reply.code {
+        ErrorCode::Internal => {
+            error!(request_id = %request_id, code, model, detail = %message, "error reply");
+        }
+        // Load shedding comes by the thousand per second under overload: a line each would
+        // cost the cores the shedding saves. Counted in stats and metrics; logged at debug.
+        ErrorCode::Overloaded => {
+            debug!(request_id = %request_id, code, model, detail = %message, "error reply");
+        }
+        _ => info!(request_id = %request_id, code, model, detail = %message, "error reply"),
     }
 }
 
