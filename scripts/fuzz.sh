@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Bounded fuzz run of every target in fuzz/ (cargo-fuzz, libFuzzer, AddressSanitizer, nightly):
 #   scripts/fuzz.sh [SECONDS_PER_TARGET] [TARGET...]
-# default 120 s each, all targets: snapshot_json, snapshot_bincode, model_file, ros2_cdr.
+# default 120 s each, all targets: snapshot_json, snapshot_bincode, observation, qtc_params,
+# model_file, ros2_cdr.
 # The corpus grows in fuzz/corpus/<target>/ (kept in the repository); model_file is also seeded
 # with the shipped model file and a released SGAN checkpoint (read in place, not copied in).
 # A crash stops its target, leaves the input in fuzz/artifacts/<target>/ and makes the script
@@ -13,7 +14,7 @@ cd "$ROOT/fuzz"
 secs="${1:-120}"
 shift || true
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(snapshot_json snapshot_bincode model_file ros2_cdr)
+[ ${#targets[@]} -gt 0 ] || targets=(snapshot_json snapshot_bincode observation qtc_params model_file ros2_cdr)
 command -v cargo-fuzz >/dev/null || cargo install cargo-fuzz --version =0.13.2 --locked
 export CARGO_TARGET_DIR="${FUZZ_TARGET_DIR:-$ROOT/fuzz/target}"
 export RAYON_NUM_THREADS=1

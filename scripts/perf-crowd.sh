@@ -8,24 +8,18 @@
 # Usage: scripts/perf-crowd.sh OUT_DIR ROUNDS LABEL=SERVER_BIN [LABEL=SERVER_BIN ...]
 set -u
 cd "$(dirname "$0")/.."
-out=$1; rounds=$2; shift 2; mkdir -p "$out"
-pids=$(pgrep -f " train (sgan|darnn) " | tr '\n' ' ')
-[ -n "$pids" ] && kill -STOP $pids
+. scripts/ab-servers.sh
+out=$1; rounds=$2; shift 2
 L="target/release/neurosym load --format json --duration 5 --warmup 1 --samples 20"
-for round in $(seq 1 "$rounds"); do
-  for spec in "$@"; do
-    label=${spec%%=*}; bin=${spec#*=}
-    "$bin" -l tcp/127.0.0.1:7447 > "$out/server-$label.log" 2>&1 & srv=$!
-    sleep 5
-    for n in 1 10 30 100 256 512; do
-      $L --agents $n --concurrency 1 > "$out/$label-r$round-idle-n$n.json" 2>>"$out/err.log"
-    done
-    $L --agents 10 --concurrency 16 > "$out/$label-r$round-sat-n10.json" 2>>"$out/err.log"
-    $L --agents 100 --concurrency 8 > "$out/$label-r$round-sat-n100.json" 2>>"$out/err.log"
-    kill -TERM $srv; wait $srv
+runs() { # label round
+  local n
+  for n in 1 10 30 100 256 512; do
+    $L --agents $n --concurrency 1 > "$out/$1-r$2-idle-n$n.json" 2>>"$out/err.log"
   done
-done
-[ -n "$pids" ] && kill -CONT $pids
+  $L --agents 10 --concurrency 16 > "$out/$1-r$2-sat-n10.json" 2>>"$out/err.log"
+  $L --agents 100 --concurrency 8 > "$out/$1-r$2-sat-n100.json" 2>>"$out/err.log"
+}
+ab_servers "$out" "$rounds" runs "$@"
 python3 - "$out" <<'P'
 import json, glob, sys, re, statistics
 rows = {}

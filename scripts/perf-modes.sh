@@ -6,22 +6,15 @@
 # Usage: scripts/perf-modes.sh OUT_DIR ROUNDS LABEL=SERVER_BIN [LABEL=SERVER_BIN ...]
 set -u
 cd "$(dirname "$0")/.."
-out=$1; rounds=$2; shift 2; mkdir -p "$out"
-pids=$(pgrep -f " train (sgan|darnn) " | tr '\n' ' ')
-[ -n "$pids" ] && kill -STOP $pids
+. scripts/ab-servers.sh
+out=$1; rounds=$2; shift 2
 L="target/release/neurosym load --format json --duration 5 --warmup 1 --agents ${AGENTS:-10} --concurrency 16"
-for round in $(seq 1 "$rounds"); do
-  for spec in "$@"; do
-    label=${spec%%=*}; bin=${spec#*=}
-    "$bin" -l tcp/127.0.0.1:7447 > "$out/server-$label.log" 2>&1 & srv=$!
-    sleep 5
-    $L --samples 20 > "$out/$label-r$round-k20.json" 2>>"$out/err.log"
-    $L --modes 6 > "$out/$label-r$round-modes6-m200.json" 2>>"$out/err.log"
-    $L --modes 6 --draws 50 > "$out/$label-r$round-modes6-m50.json" 2>>"$out/err.log"
-    kill -TERM $srv; wait $srv
-  done
-done
-[ -n "$pids" ] && kill -CONT $pids
+runs() { # label round
+  $L --samples 20 > "$out/$1-r$2-k20.json" 2>>"$out/err.log"
+  $L --modes 6 > "$out/$1-r$2-modes6-m200.json" 2>>"$out/err.log"
+  $L --modes 6 --draws 50 > "$out/$1-r$2-modes6-m50.json" 2>>"$out/err.log"
+}
+ab_servers "$out" "$rounds" runs "$@"
 python3 - "$out" <<'P'
 import json, glob, sys, re, statistics
 rows = {}

@@ -1,0 +1,24 @@
+# Sourced by the side-by-side server benchmarks (perf-crowd.sh, perf-modes.sh, perf-overload.sh):
+# alternating rounds over server binaries on loopback, training processes paused meanwhile.
+#   ab_servers OUT_DIR ROUNDS RUNS_FUNCTION LABEL=SERVER_BIN [LABEL=SERVER_BIN ...]
+# For each round and each LABEL=SERVER_BIN: starts SERVER_BIN on tcp/127.0.0.1:7447 (its log in
+# OUT_DIR/server-LABEL.log), calls `RUNS_FUNCTION LABEL ROUND`, stops it (SIGTERM). Training
+# processes (`neurosym-train train sgan|darnn`) are paused with SIGSTOP before and resumed after.
+ab_servers() {
+  local out=$1 rounds=$2 runs=$3 round spec label bin srv pids
+  shift 3
+  mkdir -p "$out"
+  pids=$(pgrep -f " train (sgan|darnn) " | tr '\n' ' ')
+  [ -n "$pids" ] && kill -STOP $pids
+  for round in $(seq 1 "$rounds"); do
+    for spec in "$@"; do
+      label=${spec%%=*}; bin=${spec#*=}
+      "$bin" -l tcp/127.0.0.1:7447 > "$out/server-$label.log" 2>&1 & srv=$!
+      sleep 5
+      "$runs" "$label" "$round"
+      kill -TERM $srv; wait $srv
+    done
+  done
+  [ -n "$pids" ] && kill -CONT $pids
+  return 0
+}
