@@ -273,6 +273,34 @@ mod tests {
             .collect()
     }
 
+    /// Checks the dispatched and the portable build of a gemm (`runs`, each on a copy of `init`)
+    /// of shape `(m, kd, n)` against the f64 sums `init + Σ_k a(i, k) · b[k][j]`.
+    fn check_gemm(
+        (m, kd, n): (usize, usize, usize),
+        a_at: impl Fn(usize, usize) -> f32,
+        b: &[f32],
+        init: &[f32],
+        runs: [&dyn Fn(&mut [f32]); 2],
+    ) {
+        for run in runs {
+            let mut out = init.to_vec();
+            run(&mut out);
+            for i in 0..m {
+                for j in 0..n {
+                    let mut s = init[i * n + j] as f64;
+                    for kk in 0..kd {
+                        s += a_at(i, kk) as f64 * b[kk * n + j] as f64;
+                    }
+                    let tol = 1e-5 * (kd as f64).sqrt().max(1.0);
+                    assert!(
+                        (out[i * n + j] as f64 - s).abs() < tol,
+                        "({m},{kd},{n}) at {i},{j}"
+                    );
+                }
+            }
+        }
+    }
+
     /// The dispatched gemm against a naive triple loop, on sizes that hit every tile and tail.
     #[test]
     fn gemm_matches_naive() {
@@ -285,27 +313,16 @@ mod tests {
             (6, 40, 64),
             (3, 7, 25),
         ] {
-            let a = data(m * kd, 1);
-            let bt = data(kd * n, 2);
-            let init = data(m * n, 3);
-            let mut out = init.clone();
-            gemm_acc(&a, m, kd, &bt, n, &mut out);
-            let mut portable = init.clone();
-            k::gemm_acc::<false, 4>(&a, m, kd, &bt, n, &mut portable);
-            for i in 0..m {
-                for j in 0..n {
-                    let mut s = init[i * n + j] as f64;
-                    for kk in 0..kd {
-                        s += a[i * kd + kk] as f64 * bt[kk * n + j] as f64;
-                    }
-                    let tol = 1e-5 * (kd as f64).sqrt().max(1.0);
-                    assert!(
-                        (out[i * n + j] as f64 - s).abs() < tol,
-                        "({m},{kd},{n}) at {i},{j}"
-                    );
-                    assert!((portable[i * n + j] as f64 - s).abs() < tol);
-                }
-            }
+            let (a, bt, init) = (data(m * kd, 1), data(kd * n, 2), data(m * n, 3));
+            check_gemm(
+                (m, kd, n),
+                |i, kk| a[i * kd + kk],
+                &bt,
+                &init,
+                [&|out| gemm_acc(&a, m, kd, &bt, n, out), &|out| {
+                    k::gemm_acc::<false, 4>(&a, m, kd, &bt, n, out)
+                }],
+            );
         }
     }
 
@@ -319,27 +336,16 @@ mod tests {
             (512, 13, 24),
             (9, 4, 17),
         ] {
-            let a = data(kd * m, 8);
-            let b = data(kd * n, 9);
-            let init = data(m * n, 10);
-            let mut out = init.clone();
-            gemm_tn_acc(&a, m, kd, &b, n, &mut out);
-            let mut portable = init.clone();
-            k::gemm_tn_acc::<false, 4>(&a, m, kd, &b, n, &mut portable);
-            for i in 0..m {
-                for j in 0..n {
-                    let mut s = init[i * n + j] as f64;
-                    for kk in 0..kd {
-                        s += a[kk * m + i] as f64 * b[kk * n + j] as f64;
-                    }
-                    let tol = 1e-5 * (kd as f64).sqrt().max(1.0);
-                    assert!(
-                        (out[i * n + j] as f64 - s).abs() < tol,
-                        "({m},{kd},{n}) at {i},{j}"
-                    );
-                    assert!((portable[i * n + j] as f64 - s).abs() < tol);
-                }
-            }
+            let (a, b, init) = (data(kd * m, 8), data(kd * n, 9), data(m * n, 10));
+            check_gemm(
+                (m, kd, n),
+                |i, kk| a[kk * m + i],
+                &b,
+                &init,
+                [&|out| gemm_tn_acc(&a, m, kd, &b, n, out), &|out| {
+                    k::gemm_tn_acc::<false, 4>(&a, m, kd, &b, n, out)
+                }],
+            );
         }
     }
 
