@@ -273,6 +273,9 @@ mod tests {
             .collect()
     }
 
+    /// One build of a gemm under test, run on an output buffer.
+    type GemmRun<'a> = &'a dyn Fn(&mut [f32]);
+
     /// Checks the dispatched and the portable build of a gemm (`runs`, each on a copy of `init`)
     /// of shape `(m, kd, n)` against the f64 sums `init + Σ_k a(i, k) · b[k][j]`.
     fn check_gemm(
@@ -280,7 +283,7 @@ mod tests {
         a_at: impl Fn(usize, usize) -> f32,
         b: &[f32],
         init: &[f32],
-        runs: [&dyn Fn(&mut [f32]); 2],
+        runs: [GemmRun<'_>; 2],
     ) {
         for run in runs {
             let mut out = init.to_vec();
