@@ -4,8 +4,15 @@
 # host that connects to the router:
 #
 #   predict   the neurosym CLI and the Python client get forecasts through the router
+#   capacity  the stack's closed-loop capacity (16 in flight, N = 10 agents, K = 20, the shipped
+#             default model, copied into the models volume first); the load of every check below is an open loop at CT_LOAD % of it (default
+#             50; or CT_RATE queries/s) of the same scenes
 #   kill      `docker kill` of replica 1 under open-loop load (then started again): none lost
+#   router    `docker restart` of the router under load: none lost (failures by code reported,
+#             not yet required to be none: see the check)
 #   rolling   `docker restart` of replica 1, then replica 2, under load: none lost
+#   swap      a model swap under load: a released SGAN checkpoint dropped over `default` in the
+#             models volume; both replicas serve it, none lost
 #   train     the trainer container writes a model into the volume under load: both replicas
 #             serve it (2 models each) within the poll interval of the file appearing, none lost
 #   degraded  a corrupt file in the volume: both replicas' probes fail (`probe --live`, the
@@ -28,7 +35,9 @@ set -euo pipefail
 
 ROOT="$(cd "$(dirname "$0")/../.." && pwd)"
 BIN="${NEUROSYM_BIN:-${CARGO_TARGET_DIR:-$ROOT/target}/release}"
-RATE="${CT_RATE:-40}"
+RATE="${CT_RATE:-}"      # queries/s of the checks' load (empty: CT_LOAD % of the capacity)
+LOAD_PCT="${CT_LOAD:-50}"
+WORKLOAD=(--agents 10 --samples 20)
 TAG="${CT_TAG:-$$}"
 PROJECT="nsym-ct-$TAG"
 NET3="$((TAG % 200 + 20))"
@@ -111,12 +120,13 @@ record() { # record CHECK RESULT DETAILS
 load_start() {
   local name="$1" secs="$2"; shift 2
   client load --rate "$RATE" --duration "$secs" --warmup 1 --retries 1 --timeout-ms 2000 \
-    --samples 4 --format json "$@" >"$WORK/$name.json" 2>"$WORK/$name.load.log" &
+    "${WORKLOAD[@]}" --format json "$@" >"$WORK/$name.json" 2>"$WORK/$name.load.log" &
   PID[load]=$!
 }
-# load_check NAME: waits for the load run; PASS when none lost and every query got a forecast.
+# load_check NAME [EXTRA [lost-only]]: waits for the load run; PASS when none lost and every query
+# got a forecast (with `lost-only`: when none lost; the failures by code are reported either way).
 load_check() {
-  local name="$1" out="$WORK/$1.json" extra="${2:-}"
+  local name="$1" out="$WORK/$1.json" extra="${2:-}" bar="${3:-strict}"
   if ! wait "${PID[load]}"; then
     unset 'PID[load]'
     record "$name" FAIL "the load run failed: $(tail -2 "$WORK/$name.load.log" | tr '\n' ' ')"; return
@@ -126,7 +136,7 @@ load_check() {
   sent=$(jq .sent "$out"); ok=$(jq .ok "$out"); lost=$(jq '.errors.lost // 0' "$out")
   codes=$(jq -r '[.errors | to_entries[] | "\(.key) \(.value)"] | join(", ")' "$out")
   lat=$(jq -r '.latency_us | "p50 \(.p50 / 1000 | floor) / p99 \(.p99 / 1000 | floor) / max \(.max / 1000 | floor) ms"' "$out")
-  { [ "$lost" -eq 0 ] && [ "$ok" -eq "$sent" ]; } || verdict=FAIL
+  { [ "$lost" -eq 0 ] && { [ "$ok" -eq "$sent" ] || [ "$bar" = lost-only ]; }; } || verdict=FAIL
   record "$name" "$verdict" "sent $sent, forecasts $ok, failed/lost [${codes:-none}], $lat$extra"
 }
 
@@ -156,6 +166,23 @@ done
 [ "$n" = 10 ] && v=PASS || v=FAIL
 record "predict (Python)" "$v" "$n / 10 forecasts of 4 agents"
 
+# ---- the shipped default model into the models volume (the images carry none) ----
+VOLUME_DIR="$(docker volume inspect -f '{{.Mountpoint}}' "${PROJECT}_models")"
+before=$(client health --format json --timeout-ms 1000 | jq '[.[].models] | min')
+cp "$ROOT/models/default.safetensors" "$VOLUME_DIR/default.safetensors.tmp"
+mv "$VOLUME_DIR/default.safetensors.tmp" "$VOLUME_DIR/default.safetensors"
+wait_for "both replicas serve the shipped default" 30 \
+  health_is "length == 2 and all(.[]; .models == $((before + 1)) and .status == \"ok\")" ||
+  die "the replicas did not load models/default.safetensors"
+
+# ---- capacity: closed loop through the router; the checks' load is CT_LOAD % of it ----
+client load --concurrency 16 --duration 5 --warmup 1 "${WORKLOAD[@]}" --format json \
+  >"$WORK/capacity.json" 2>"$WORK/capacity.load.log" || die "the capacity run failed"
+capacity=$(jq '.ok_per_s | floor' "$WORK/capacity.json")
+[ -n "$RATE" ] || RATE=$((capacity * LOAD_PCT / 100))
+[ "$RATE" -ge 1 ] || die "capacity $capacity/s gives no load"
+record capacity PASS "${capacity} forecasts/s closed loop (16 in flight, N = 10, K = 20); checks at ${RATE}/s"
+
 # ---- kill: docker kill under load, started again 2 s later ----
 load_start kill 12
 sleep 5
@@ -164,6 +191,17 @@ sleep 2
 docker start "$(container server-1)" >/dev/null
 load_check kill
 wait_for "settled after kill" 60 settled || record kill FAIL "replicas did not settle"
+
+# ---- router: docker restart of the router under load ----
+load_start router 15
+sleep 5
+docker restart -t 2 "$(container zenohd)" >/dev/null
+# Passes on none lost only: at 50 % load the queries held while the router is down (2-3 s) come
+# back together and overflow the replicas' queues (64 each, deploy/compose.yaml); some then end
+# `overloaded` or `timeout` within the predict's bound (docs/operations.md, issue 30). The row
+# reports them.
+load_check router ", failures allowed (none lost)" lost-only
+wait_for "settled after the router restart" 60 settled || record router FAIL "replicas did not settle"
 
 # ---- rolling: docker restart of each replica in turn, under load ----
 load_start rolling 30
@@ -178,7 +216,6 @@ load_check rolling ", both restarted in ${roll_s} s"
 wait_for "settled after rolling" 60 settled || record rolling FAIL "replicas did not settle"
 
 # ---- train: the trainer writes trained.safetensors into the volume, under load ----
-VOLUME_DIR="$(docker volume inspect -f '{{.Mountpoint}}' "${PROJECT}_models")"
 # A tiny run (the compose file's own command trains longer): the point is the file's path.
 # The models each replica serves before the trainer's file lands (built-ins and the shipped
 # default): the trained file adds one.
@@ -212,6 +249,16 @@ else
   record "train (new model)" FAIL "the replicas never served the trained model"
 fi
 wait_for "settled after train" 60 settled || record train FAIL "replicas did not settle"
+
+# ---- swap: a released SGAN checkpoint over `default`, under load ----
+load_start swap 15
+sleep 5
+cp "$ROOT/data/sgan-released/sgan-20vp-20/zara1_12.safetensors" "$VOLUME_DIR/default.safetensors.tmp"
+mv "$VOLUME_DIR/default.safetensors.tmp" "$VOLUME_DIR/default.safetensors"
+swapped() { client models --format json --timeout-ms 1000 2>/dev/null | jq -e '[.. | objects | select(.name? == "default" and .architecture? == "sgan")] | length >= 1' >/dev/null; }
+wait_for "the swapped default served" 20 swapped || record "swap (served)" FAIL "the new default was not listed"
+load_check swap
+wait_for "settled after swap" 60 settled || record swap FAIL "replicas did not settle"
 
 # ---- degraded: a corrupt model file makes both replicas degraded, so docker says unhealthy ----
 head -c 4096 /dev/urandom >"$VOLUME_DIR/corrupt.safetensors.tmp"
