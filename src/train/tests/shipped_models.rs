@@ -1,5 +1,5 @@
-//! Every model shipped under `models/results/` gives, through `neurosym-train eval`, exactly the
-//! numbers of the results table it was shipped with (docs/results.md). Each shipped set is a
+//! Every model shipped under `models/results/` gives, through `neurosym-train eval`, the numbers
+//! of the results table it was shipped with (docs/results.md), to float rounding (1e-6 m). Each shipped set is a
 //! folder of `<held-out scene>_<pred>_<rest>.safetensors` files copied from a runs folder, and the
 //! JSON lines of its table (made by `scripts/exp-table.sh` or `scripts/recipe-table.sh`) hold a row
 //! per (runs-folder model, scene) with what eval printed. `scripts/ship-results.sh` copies the
@@ -10,6 +10,10 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use common::{TestResult, eval_json, repo_root};
+
+/// How far (m) a shipped model's evaluation may lie from its table: float rounding of the kernels,
+/// three orders below the tables' printed millimetres.
+const TABLE_TOL: f64 = 1e-6;
 
 /// One shipped set: its folder, its tables' JSON lines, and the runs-folder model (the tables'
 /// `model`) that a shipped `<scene>_<pred>_<arch>_s0` was copied from.
@@ -118,14 +122,17 @@ fn check_one(file: &Path, set: &ShippedSet, rows: &[serde_json::Value]) -> TestR
         file,
     )?;
     let got = &report["scenes"][scene];
-    // Exact: the evaluation is deterministic and the table holds the numbers eval printed.
+    // The evaluation is deterministic and the table holds the numbers eval printed, with the
+    // kernels of the session that made it; a later fast-path change that keeps forecasts within
+    // float rounding (the factorised pooling of issue 29 moved them by ~3e-8 m) may move the
+    // last digits, so within TABLE_TOL.
     for key in ["ade", "fde", "de_std", "fde_std"] {
         let (g, w) = (
             got[key].as_f64().ok_or("eval gave no number")?,
             row[key].as_f64().ok_or("table has no number")?,
         );
         assert!(
-            g.to_bits() == w.to_bits(),
+            (g - w).abs() <= TABLE_TOL,
             "{}: eval gives {key} {g}, its table says {w}",
             file.display()
         );
