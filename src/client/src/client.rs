@@ -398,23 +398,18 @@ impl Client {
         payload: &ZBytes,
         timeout: Duration,
     ) -> Result<Forecast> {
-        let zid = match target {
-            Target::Replica(zid) => Some(zid.as_str()),
+        // Ends the watch even when this future is dropped mid-attempt (a caller's own timeout).
+        let watch = match target {
+            Target::Replica(zid) => Some(self.inner.silences.watch(zid)),
             Target::Shared => None,
         };
-        if let Some(zid) = zid {
-            self.inner.silences.sent(zid, std::time::Instant::now());
-        }
         let result = self.attempt_once(target, model, payload, timeout).await;
-        if let Some(zid) = zid {
+        if let Some(watch) = watch {
             // heard from it: a forecast or any reply; a timeout or no route is silence
-            let replied = !matches!(
+            watch.end(!matches!(
                 result,
                 Err(ClientError::Timeout { .. } | ClientError::NoReply { .. })
-            );
-            self.inner
-                .silences
-                .ended(zid, replied, std::time::Instant::now());
+            ));
         }
         result
     }

@@ -70,6 +70,17 @@ impl Silences {
             .collect()
     }
 
+    /// Starts watching one query sent to `zid` now; the query ends when the [`QueryWatch`] ends
+    /// or is dropped (then as without a reply).
+    pub fn watch(&self, zid: &str) -> QueryWatch<'_> {
+        self.sent(zid, Instant::now());
+        QueryWatch {
+            silences: self,
+            zid: zid.to_string(),
+            ended: false,
+        }
+    }
+
     /// Forgets replicas not in `known` (gone from discovery).
     pub fn retain(&self, known: &[String]) {
         self.lock().retain(|zid, _| known.contains(zid));
@@ -79,6 +90,30 @@ impl Silences {
         self.watches
             .lock()
             .unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+}
+
+/// One query out to a replica ([`Silences::watch`]).
+#[derive(Debug)]
+pub struct QueryWatch<'a> {
+    silences: &'a Silences,
+    zid: String,
+    ended: bool,
+}
+
+impl QueryWatch<'_> {
+    /// The query ended, with a reply from the replica or not.
+    pub fn end(mut self, replied: bool) {
+        self.silences.ended(&self.zid, replied, Instant::now());
+        self.ended = true;
+    }
+}
+
+impl Drop for QueryWatch<'_> {
+    fn drop(&mut self) {
+        if !self.ended {
+            self.silences.ended(&self.zid, false, Instant::now());
+        }
     }
 }
 
@@ -106,6 +141,17 @@ mod tests {
         assert!(s.silent(later + SILENT_AFTER / 2).is_empty());
         // nothing out: never silent
         assert!(s.silent(later + SILENT_AFTER * 10).is_empty());
+    }
+
+    #[test]
+    fn a_dropped_watch_ends_its_query() {
+        let s = Silences::default();
+        drop(s.watch("a"));
+        // nothing out any more: never silent, however long it stays idle
+        assert!(s.silent(Instant::now() + SILENT_AFTER * 10).is_empty());
+        let w = s.watch("a");
+        w.end(true);
+        assert!(s.silent(Instant::now() + SILENT_AFTER * 10).is_empty());
     }
 
     #[test]
