@@ -165,7 +165,7 @@ impl FastSgan {
         let BatchDims { n, total_k, rows } = self.check_input(input)?;
         self.encode(input, n, scratch);
         self.pool_and_context(input, n, scratch, None, None);
-        self.decode(input, n, total_k, rows, scratch);
+        self.decode(input, n, total_k, rows, scratch, None);
         Ok(&scratch.out_rel[..rows * input.steps * 2])
     }
 
@@ -226,7 +226,7 @@ impl FastSgan {
         let BatchDims { n, total_k, rows } = dims;
         record.active.clear();
         self.pool_and_context(input, n, scratch, Some(record), None);
-        self.decode(input, n, total_k, rows, scratch);
+        self.decode(input, n, total_k, rows, scratch, None);
         &scratch.out_rel[..rows * input.steps * 2]
     }
 
@@ -383,7 +383,8 @@ impl FastSgan {
         noise_gate(self.w.noise_gate_speed, v)
     }
 
-    /// The decoder over all rows: `scratch.out_rel` `(rows, steps, 2)`.
+    /// The decoder over all rows: `scratch.out_rel` `(rows, steps, 2)`; with `helper` cell
+    /// buffers, the rows' second half on a scoped second thread.
     fn decode(
         &self,
         input: &BatchInput<'_>,
@@ -391,16 +392,27 @@ impl FastSgan {
         total_k: usize,
         rows: usize,
         s: &mut FastScratch,
+        helper: Option<&mut CellBuffers>,
     ) {
         self.decode_setup(input, total_k, rows, s);
         let out = buf(&mut s.out_rel, rows * input.steps * 2);
-        let rows_view = DecoderRows {
-            dec_p: &s.dec_p[..n * 4 * self.w.h_dec],
-            dec_q: &s.dec_q[..total_k * 4 * self.w.h_dec],
+        let g4 = 4 * self.w.h_dec;
+        let view = DecoderRows {
+            dec_p: &s.dec_p[..n * g4],
+            dec_q: &s.dec_q[..total_k * g4],
             agent: &s.row_agent[..rows],
             noise: &s.row_noise[..rows],
         };
-        self.decode_rows(input, n, &rows_view, 0..rows, out, &mut s.cell);
+        let Some(theirs) = helper else {
+            return self.decode_rows(input, n, &view, 0..rows, out, &mut s.cell);
+        };
+        let mid = (rows / 2).div_ceil(BLOCK) * BLOCK;
+        let (first, second) = out.split_at_mut(mid * input.steps * 2);
+        let cell = &mut s.cell;
+        std::thread::scope(|sc| {
+            sc.spawn(|| self.decode_rows(input, n, &view, mid..rows, second, theirs));
+            self.decode_rows(input, n, &view, 0..mid, first, cell);
+        });
     }
 
     /// The decoder's per-sample step-0 gates `W_hh,z z` and every row's agent and noise indices.
@@ -507,23 +519,7 @@ impl FastSgan {
         }
         self.encode(input, n, scratch);
         self.pool_and_context(input, n, scratch, None, Some(&mut helper.neurosym_pool));
-        self.decode_setup(input, total_k, rows, scratch);
-        let s = &mut *scratch;
-        let out = buf(&mut s.out_rel, rows * input.steps * 2);
-        let g4 = 4 * self.w.h_dec;
-        let view = DecoderRows {
-            dec_p: &s.dec_p[..n * g4],
-            dec_q: &s.dec_q[..total_k * g4],
-            agent: &s.row_agent[..rows],
-            noise: &s.row_noise[..rows],
-        };
-        let mid = (rows / 2).div_ceil(BLOCK) * BLOCK;
-        let (first, second) = out.split_at_mut(mid * input.steps * 2);
-        let cell = &mut s.cell;
-        std::thread::scope(|sc| {
-            sc.spawn(|| self.decode_rows(input, n, &view, mid..rows, second, &mut helper.cell));
-            self.decode_rows(input, n, &view, 0..mid, first, cell);
-        });
+        self.decode(input, n, total_k, rows, scratch, Some(&mut helper.cell));
         Ok(&scratch.out_rel[..rows * input.steps * 2])
     }
 }
