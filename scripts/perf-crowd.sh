@@ -20,23 +20,4 @@ runs() { # label round
   $L --agents 100 --concurrency 8 > "$out/$1-r$2-sat-n100.json" 2>>"$out/err.log"
 }
 ab_servers "$out" "$rounds" runs "$@"
-python3 - "$out" <<'P'
-import json, glob, sys, re, statistics
-rows = {}
-for f in glob.glob(sys.argv[1] + '/*-r*-*.json'):
-    m = re.match(r'(.+)-r(\d+)-(idle|sat)-n(\d+)\.json', f.split('/')[-1])
-    try:
-        d = json.load(open(f))
-    except ValueError:
-        continue
-    key = (m.group(3), int(m.group(4)), m.group(1))
-    lat = d.get('latency_us') or {}
-    rows.setdefault(key, []).append((d.get('ok_per_s', 0), lat.get('p50'), lat.get('p99')))
-print('| run | N | server | scenes/s (median of rounds) | p50 ms | p99 ms |')
-print('|---|---:|---|---:|---:|---:|')
-for (kind, n, label), v in sorted(rows.items()):
-    ok = statistics.median(x[0] for x in v)
-    p50 = statistics.median((x[1] or 0) for x in v) / 1000
-    p99 = statistics.median((x[2] or 0) for x in v) / 1000
-    print(f'| {kind} | {n} | {label} | {ok:,.0f} | {p50:.1f} | {p99:.1f} |')
-P
+scripts/ab-table.py crowd "$out"

@@ -15,20 +15,4 @@ runs() { # label round
   $L --modes 6 --draws 50 > "$out/$1-r$2-modes6-m50.json" 2>>"$out/err.log"
 }
 ab_servers "$out" "$rounds" runs "$@"
-python3 - "$out" <<'P'
-import json, glob, sys, re, statistics
-rows = {}
-for f in glob.glob(sys.argv[1] + '/*-r*-*.json'):
-    m = re.match(r'(.+)-r(\d+)-(.+)\.json', f.split('/')[-1])
-    try:
-        d = json.load(open(f))
-    except ValueError:
-        continue
-    rows.setdefault((m.group(1), m.group(3)), []).append(d.get('ok_per_s', 0))
-print('| server | query | scenes/s (median of rounds) | of the same server\'s K = 20 |')
-print('|---|---|---:|---:|')
-for (label, q), v in sorted(rows.items()):
-    base = statistics.median(rows.get((label, 'k20'), [0])) or 1
-    ok = statistics.median(v)
-    print(f'| {label} | {q} | {ok:,.0f} | {100 * ok / base:.0f} % |')
-P
+scripts/ab-table.py modes "$out"

@@ -5,8 +5,7 @@ scenes/s against agents per scene, per server, from the JSON reports scripts/per
 
 Usage: scripts/plot-crowd.py OUT_DIR_OF_PERF_CROWD PNG
 """
-import glob
-import json
+import os
 import re
 import statistics
 import sys
@@ -16,21 +15,18 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+sys.path.insert(0, os.path.dirname(__file__))
+from ab_reports import reports  # noqa: E402
+
 
 def load(out_dir):
-    """{(label, kind, n): [report, ...]} of the readable reports."""
+    """{(label, kind, n): [report, ...]} of the crowd runs (idle-n<N>, sat-n<N>) that answered."""
     rows = {}
-    for path in glob.glob(out_dir + "/*-r*-*.json"):
-        m = re.match(r"(.+)-r(\d+)-(idle|sat)-n(\d+)\.json", path.split("/")[-1])
-        if not m:
-            continue
-        try:
-            report = json.load(open(path))
-        except ValueError:
-            continue
-        if report.get("ok", 0) == 0:
-            continue
-        rows.setdefault((m.group(1), m.group(3), int(m.group(4))), []).append(report)
+    for (label, run), rs in reports(out_dir).items():
+        m = re.match(r"(idle|sat)-n(\d+)$", run)
+        ok = [r for r in rs if r.get("ok", 0) > 0]
+        if m and ok:
+            rows[(label, m.group(1), int(m.group(2)))] = ok
     return rows
 
 
