@@ -241,7 +241,12 @@ impl Predictor for FastSganPredictor {
         s.input
             .live
             .extend((0..jobs.len()).filter(|&i| jobs[i].scene.num_agents > 0));
-        let mut helper = (threads > 1).then(|| self.take_scratch());
+        // a second scratch set only for a batch `forward_wide` splits
+        let rows: usize = jobs
+            .iter()
+            .map(|j| j.scene.num_agents * j.options.samples)
+            .sum();
+        let mut helper = (threads > 1 && rows >= WIDE_ROWS).then(|| self.take_scratch());
         let result = self.run(jobs, &mut s, helper.as_mut(), &mut out);
         self.return_scratch(s);
         if let Some(h) = helper {
