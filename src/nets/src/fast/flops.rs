@@ -37,7 +37,7 @@ impl std::ops::Add for FlopCount {
 ///   `H W1_hᵀ`, the per-agent sums S and the ego term, `P²·(3H + 2·H·B)` per pair, and
 ///   `P·(3H + 6H + 2)` for the self pairs (weight 1 at step 0: one step added). A pair whose weight
 ///   changes within the window adds `6H + 2` per step that differs: that depends on the data and is
-///   not counted (0–46 % of the pairs of the ETH/UCY test splits have such steps);
+///   not counted;
 /// - context MLP: `P·2·(M·(h + B) + C·M)`; decoder step-0 gates: `P·(2·4h·2 + 2·C·4h) + K·2·D·4h`
 ///   and `K·P·4h` adds;
 /// - decoder: `K·P·((L−1)·2·h·4h + L·(2·2h + 2))` plus the cell's arithmetic;

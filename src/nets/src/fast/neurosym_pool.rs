@@ -3,8 +3,8 @@
 //! The pair row of NeuroSyM pooling is `u_ij = [w_t·dx_t, w_t·dy_t ; w_t]` over the observed steps
 //! t (`w` the pair's QTC weights, `d` = position of j − position of i), and its first layer
 //! `z_ij = H W1_hᵀ_j + b1 + Σ_t w_t·(M_t d_t + c_t)` (rows of `Vᵀ`, `fast::weights`). A pair's weight
-//! seldom changes within the window (on the ETH/UCY test splits 54–100 % of the pairs have one
-//! weight at every step after the first, whose weight is 0): then, with `c` that weight,
+//! often stays the same at every step after the first (whose weight is 0): then, with `c` that
+//! weight,
 //!
 //! `Σ_t w_t (M_t d_t + c_t) = c·(S_j − S_i + Σ_{t≥1} c_t)`, `S_a = Σ_{t≥1} M_t p_a,t`,
 //!
