@@ -1,5 +1,6 @@
 //! The counters and latency quantiles every stats block shares: requests per outcome
-//! ([`OutcomeCounts`]) and a latency distribution's quantiles ([`LatencySummary`]).
+//! ([`OutcomeCounts`]), a latency distribution's quantiles ([`LatencySummary`]), and model-file
+//! events ([`ReloadCounts`]).
 
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -82,4 +83,17 @@ impl From<&hdrhistogram::Histogram<u64>> for LatencySummary {
             count: h.len(),
         }
     }
+}
+
+/// Model-file events of a replica's models folder since start (the Prometheus series
+/// `neurosym_model_reload_total{result}`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(default)]
+pub struct ReloadCounts {
+    /// Files loaded (`result="ok"`).
+    pub ok: u64,
+    /// Files rejected (`result="error"`); the previous model of that name keeps serving.
+    pub error: u64,
+    /// Models unloaded because their file was deleted (`result="unloaded"`).
+    pub unloaded: u64,
 }

@@ -58,7 +58,7 @@ pub mod stats;
 pub mod zenoh_args;
 
 pub use codec::{Codec, DecodeError, ENCODING_BINCODE, ENCODING_JSON, EncodeError};
-pub use counts::{LatencySummary, OutcomeCounts};
+pub use counts::{LatencySummary, OutcomeCounts, ReloadCounts};
 pub use error_reply::{ErrorCode, ErrorReply};
 pub use forecast::{
     AgentForecast, Forecast, Interactions, ModelRef, PairInteraction, PathMode, Point2, Timings,

@@ -4,7 +4,7 @@
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use crate::counts::{LatencySummary, OutcomeCounts};
+use crate::counts::{LatencySummary, OutcomeCounts, ReloadCounts};
 use crate::forecast::ModelRef;
 use crate::message::{default_version, impl_message};
 use crate::service_stats::{QtcStats, Ros2Stats, StreamStats};
@@ -49,6 +49,9 @@ pub struct Stats {
     /// The same figures over the last minute only (absent from servers that keep none).
     #[serde(default)]
     pub window: Option<StatsWindow>,
+    /// Model files loaded, rejected and unloaded since start; zero from servers without them.
+    #[serde(default)]
+    pub model_reloads: ReloadCounts,
 }
 
 /// A replica's figures over a recent window (the last 50 to 60 s): what `Stats` counts since

@@ -66,7 +66,7 @@ compose() { docker-compose -p "$PROJECT" -f "$ROOT/deploy/compose.yaml" "$@"; }
 
 command -v jq >/dev/null || die "jq missing"
 for b in neurosym-server neurosym neurosym-train neurosym-bundle; do [ -x "$BIN/$b" ] || die "$BIN/$b missing (cargo build --release)"; done
-python3 -c 'import zenoh' 2>/dev/null || die "python3 has no eclipse-zenoh (pip install -r examples/python/requirements.txt)"
+python3 -c 'import neurosym' 2>/dev/null || die "python3 has no neurosym package (pip install ./clients/python)"
 
 WORK="$(mktemp -d /tmp/nsym-containers.XXXXXX)"
 declare -A PID=()

@@ -302,6 +302,11 @@ pub fn stats() -> Stats {
             queue_us: summary(50),
             inference_us: summary(1_500),
         }),
+        model_reloads: ReloadCounts {
+            ok: 12,
+            error: 1,
+            unloaded: 2,
+        },
     }
 }
 

@@ -60,13 +60,16 @@ fn example_scenes_have_their_promised_shape() -> anyhow::Result<()> {
 }
 
 #[test]
-fn python_requirements_pin_the_zenoh_release() -> anyhow::Result<()> {
-    let text = std::fs::read_to_string(examples().join("python/requirements.txt"))?;
+fn python_package_pins_the_zenoh_release() -> anyhow::Result<()> {
+    let root = examples().join("..");
+    let pyproject = std::fs::read_to_string(root.join("clients/python/pyproject.toml"))?;
     // The Rust side builds zenoh =1.10.2 (workspace Cargo.toml); the wire protocol of the
     // Python binding must match it.
     assert!(
-        text.lines().any(|l| l.trim() == "eclipse-zenoh==1.10.2"),
-        "{text}"
+        pyproject.contains("\"eclipse-zenoh==1.10.2\""),
+        "{pyproject}"
     );
+    let cargo = std::fs::read_to_string(root.join("Cargo.toml"))?;
+    assert!(cargo.contains("zenoh = { version = \"=1.10.2\""), "{cargo}");
     Ok(())
 }

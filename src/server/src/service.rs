@@ -427,9 +427,9 @@ impl Service {
             ctx.queue.capacity(),
             ctx.registry.snapshot().model_refs(),
         );
-        reply.stats.qtc = self.qtc.stats();
-        reply.stats.streams = self.streams.stats();
-        reply.stats.ros2 = self.ros2.stats();
+        reply.qtc = self.qtc.stats();
+        reply.streams = self.streams.stats();
+        reply.ros2 = self.ros2.stats();
         reply_json(&query, &keys::stats(&self.zid), &reply);
     }
 }

@@ -12,8 +12,9 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use hdrhistogram::Histogram;
-use neurosym_proto::{ErrorCode, LatencySummary, ModelRef, OutcomeCounts, PROTOCOL_VERSION, Stats};
-use serde::Serialize;
+use neurosym_proto::{
+    ErrorCode, LatencySummary, ModelRef, OutcomeCounts, PROTOCOL_VERSION, ReloadCounts, Stats,
+};
 
 use crate::metrics::Metrics;
 use crate::outcome::{OUTCOMES, outcome_counts, outcome_index};
@@ -22,28 +23,6 @@ use crate::window::Window;
 
 /// Highest value a latency histogram tracks, µs (one hour); larger values are clamped.
 const MAX_TRACKED_US: u64 = 3_600_000_000;
-
-/// `neurosym_model_reload_total{result}`: model-file events since start.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, serde::Deserialize)]
-pub struct ReloadCounts {
-    /// Files loaded (`result="ok"`).
-    pub ok: u64,
-    /// Files rejected (`result="error"`).
-    pub error: u64,
-    /// Models unloaded because their file was deleted (`result="unloaded"`).
-    pub unloaded: u64,
-}
-
-/// The JSON body of a stats reply: the protocol's [`Stats`] plus server extensions that a
-/// client decoding `Stats` ignores (unknown JSON fields are skipped).
-#[derive(Debug, Clone, Serialize)]
-pub struct StatsReply {
-    /// The protocol fields.
-    #[serde(flatten)]
-    pub stats: Stats,
-    /// Model-file reload counters (extension of this server).
-    pub model_reloads: ReloadCounts,
-}
 
 /// Live counters of one replica.
 #[derive(Debug)]
@@ -176,9 +155,9 @@ impl ServerStats {
         queue_depth: usize,
         queue_capacity: usize,
         models: Vec<ModelRef>,
-    ) -> StatsReply {
+    ) -> Stats {
         let to_u32 = |n: usize| u32::try_from(n).unwrap_or(u32::MAX);
-        let stats = Stats {
+        Stats {
             version: PROTOCOL_VERSION,
             zid: zid.to_string(),
             uptime_s: self.uptime_s(),
@@ -198,9 +177,6 @@ impl ServerStats {
             streams: Default::default(),
             ros2: Default::default(),
             window: Some(self.window.summary(Instant::now())),
-        };
-        StatsReply {
-            stats,
             model_reloads: self.reloads(),
         }
     }
@@ -224,18 +200,15 @@ mod tests {
         s.record_batch("cv", 5, 90);
         s.record_reload(ReloadResult::Error);
         let r = s.reply("z", 1, 4, vec![]);
-        assert_eq!(r.stats.requests.total(), 3);
-        assert_eq!(
-            (r.stats.requests.overloaded, r.stats.requests.shutting_down),
-            (1, 1)
-        );
-        assert_eq!(r.stats.batch_size_hist, vec![(2, 2), (5, 1)]);
-        assert_eq!(r.stats.latency_us.count, 100);
-        assert_eq!(r.stats.latency_us.max, 1000);
+        assert_eq!(r.requests.total(), 3);
+        assert_eq!((r.requests.overloaded, r.requests.shutting_down), (1, 1));
+        assert_eq!(r.batch_size_hist, vec![(2, 2), (5, 1)]);
+        assert_eq!(r.latency_us.count, 100);
+        assert_eq!(r.latency_us.max, 1000);
         assert!(
-            (495..=505).contains(&r.stats.latency_us.p50),
+            (495..=505).contains(&r.latency_us.p50),
             "{:?}",
-            r.stats.latency_us
+            r.latency_us
         );
         assert_eq!(
             r.model_reloads,
@@ -249,8 +222,8 @@ mod tests {
         assert_eq!(json["model_reloads"]["error"], 1);
         assert_eq!(json["zid"], "z");
         // Everything happened just now: the window holds all of it.
-        let window = r.stats.window.expect("a window");
-        assert_eq!(window.requests, r.stats.requests);
+        let window = r.window.expect("a window");
+        assert_eq!(window.requests, r.requests);
         assert_eq!((window.batches, window.latency_us.count), (3, 100));
     }
 }

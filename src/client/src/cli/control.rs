@@ -328,6 +328,7 @@ mod tests {
             streams: Default::default(),
             ros2: Default::default(),
             window: Some(window),
+            model_reloads: Default::default(),
         };
         let mut out = Vec::new();
         write_stats(&[stats], &mut out)?;

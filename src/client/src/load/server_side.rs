@@ -138,6 +138,7 @@ impl ReplicaRun {
             streams: Default::default(),
             ros2: Default::default(),
             window: None,
+            model_reloads: Default::default(),
         };
         let b = before.unwrap_or(&zero);
         let batch_size_hist = hist_between(&b.batch_size_hist, &after.batch_size_hist);
@@ -247,6 +248,7 @@ mod tests {
             streams: Default::default(),
             ros2: Default::default(),
             window: None,
+            model_reloads: Default::default(),
         }
     }
 
