@@ -17,8 +17,9 @@
 #   TAG=dev deploy/docker/build.sh        # tag :dev
 #
 # Environment: NEUROSYM_BIN (the release binaries, default $CARGO_TARGET_DIR/release or
-# target/release), ZENOHD (default: on PATH or CI's cache), TAG, DOCKER (default docker),
-# IMAGES (which to build, default "neurosym-server neurosym-train zenohd").
+# target/release), ZENOHD (default: on PATH or CI's cache), TAG, DOCKER (default docker; podman
+# works too, tests/containers/podman-kube.sh builds with it), IMAGES (which to build, default
+# "neurosym-server neurosym-train zenohd").
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "$0")/../.." && pwd)"
@@ -26,6 +27,9 @@ BIN="${NEUROSYM_BIN:-${CARGO_TARGET_DIR:-$ROOT/target}/release}"
 ZENOHD="${ZENOHD:-$(command -v zenohd || echo "$HOME/.cache/neurosym/zenohd-1.10.2-tcp-tls/bin/zenohd")}"
 TAG="${TAG:-latest}"
 DOCKER="${DOCKER:-docker}"
+# With DOCKER=podman: the docker image format, which keeps the server's HEALTHCHECK (podman's
+# default, OCI, drops it).
+export BUILDAH_FORMAT="${BUILDAH_FORMAT:-docker}"
 IMAGES="${IMAGES:-neurosym-server neurosym-train zenohd}"
 CA="${CA_CERTS:-/etc/ssl/certs/ca-certificates.crt}"
 UID_="10001"
@@ -142,7 +146,7 @@ done
 log "sizes:"
 for name in $IMAGES; do
   "$DOCKER" image inspect -f '{{.Size}} {{.Id}}' "$name:$TAG" |
-    awk -v n="$name:$TAG" '{ printf "  %-24s %7.1f MB  %s\n", n, $1 / 1e6, substr($2, 8, 12) }'
+    awk -v n="$name:$TAG" '{ sub(/^sha256:/, "", $2); printf "  %-24s %7.1f MB  %s\n", n, $1 / 1e6, substr($2, 1, 12) }'
   cat "$WORK/$name.contents"
 
 done
