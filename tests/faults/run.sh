@@ -230,7 +230,7 @@ phase() {
   fault "$name" || fault_ok=0
   if ! wait "$load"; then
     log "phase $name: the load run failed: $(tail -3 "$WORK/$name.load.log")"
-    FAILED=1; ROWS+=("| $name | - | - | - | load run failed | - | - | - | FAIL |"); return
+    FAILED=1; ROWS+=("| $name | - | - | - | load run failed | - | - | - | - | FAIL |"); return
   fi
   local sent answered ok lost failed codes verdict=PASS
   sent=$(jq .sent "$out"); answered=$(jq .answered "$out"); ok=$(jq .ok "$out")
@@ -248,11 +248,12 @@ phase() {
   if ! settled "$name"; then verdict="FAIL (replicas did not settle)"; fi
   [ "$fault_ok" -eq 1 ] || verdict="FAIL (the fault's own steps failed)"
   [ "$verdict" = PASS ] || FAILED=1
-  local lat served
+  local lat served retried
+  retried=$(jq -r '"\(.retried) (\(if .sent > 0 then (1000 * .retried / .sent | round) / 10 else 0 end) %)"' "$out")
   lat=$(jq -r '.latency_us | "\(.p50 / 1000 | floor) / \(.p99 / 1000 | floor) / \(.max / 1000 | floor)"' "$out")
   served=$(jq -r '[.server.replicas[]? | .requests.ok] | map(tostring) | join(" + ")' "$out")
   log "phase $name: sent $sent answered $answered ok $ok failed [$codes] lost $lost: $verdict"
-  ROWS+=("| $name | $sent | $answered | $ok | $codes | $lost | $lat | ${served:-?} | $verdict |")
+  ROWS+=("| $name | $sent | $answered | $ok | $codes | $lost | $retried | $lat | ${served:-?} | $verdict |")
 }
 
 start_router
@@ -277,8 +278,8 @@ for p in $PHASES; do phase "$p"; done
   echo "open loop ${RATE}/s for ${DURATION} s per phase, fault at +${AT} s, per-attempt timeout ${TIMEOUT_MS} ms, one retry;"
   echo "zenoh lease 3 s (deploy/*.json5)."
   echo
-  echo "| fault | sent | answered | forecasts | failed by code | lost | latency p50 / p99 / max, ms | forecasts per replica (server stats) | result |"
-  echo "|---|---:|---:|---:|---|---:|---|---|---|"
+  echo "| fault | sent | answered | forecasts | failed by code | lost | retried (share of sent) | latency p50 / p99 / max, ms | forecasts per replica (server stats) | result |"
+  echo "|---|---:|---:|---:|---|---:|---:|---|---|---|"
   printf '%s\n' "${ROWS[@]}"
 } >"$REPORT"
 cat "$REPORT"

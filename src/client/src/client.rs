@@ -152,6 +152,18 @@ impl Client {
     /// described in the module docs.
     #[instrument(level = "debug", skip_all, fields(model = %model, request_id = %snapshot.request_id))]
     pub async fn predict(&self, snapshot: &Snapshot, model: &str) -> Result<Forecast> {
+        self.predict_counting(snapshot, model, &mut 0).await
+    }
+
+    /// [`Client::predict`], adding the attempts it sent to `attempts` (1 when the first one
+    /// answered; more after a timeout, a lost replica, `shutting_down` or `overloaded`): what
+    /// the load tester counts as retried.
+    pub async fn predict_counting(
+        &self,
+        snapshot: &Snapshot,
+        model: &str,
+        attempts: &mut u32,
+    ) -> Result<Forecast> {
         check_model(model)?;
         // Each attempt carries its own deadline (its timeout), so the copy is re-encoded.
         let mut wire = snapshot.clone();
@@ -171,6 +183,7 @@ impl Client {
             let timeout = self.inner.opts.timeout.min(left);
             let payload =
                 encode_with_deadline(self.inner.opts.codec, snapshot, &mut wire, timeout)?;
+            *attempts += 1;
             let err = match self.attempt(&target, model, &payload, timeout).await {
                 Ok(forecast) => return Ok(forecast),
                 Err(err) => err,

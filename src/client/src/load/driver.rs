@@ -93,10 +93,14 @@ impl Tally {
 
     /// Sends `snapshot` and records its outcome, latency counted from `since`.
     async fn query(&self, client: &Client, model: &str, snapshot: Snapshot, since: Instant) {
-        let result = client.predict(&snapshot, model).await;
+        let mut attempts = 0;
+        let result = client
+            .predict_counting(&snapshot, model, &mut attempts)
+            .await;
         let now = Instant::now();
         {
             let mut guard = self.lock();
+            guard.0.record_attempts(attempts);
             match result {
                 Ok(_) => guard.0.record_ok(now - since),
                 Err(e) => guard.0.record_error(&e),

@@ -40,6 +40,9 @@ pub struct Recorder {
     pub answered_errors: u64,
     /// Failed queries by label ([`ClientError::label`], plus [`LOST`]).
     pub errors: BTreeMap<String, u64>,
+    /// Queries the client sent more than once (after a timeout, a lost replica,
+    /// `shutting_down` or `overloaded`), whatever their outcome.
+    pub retried: u64,
 }
 
 impl Default for Recorder {
@@ -58,6 +61,7 @@ impl Recorder {
             ok: 0,
             answered_errors: 0,
             errors: BTreeMap::new(),
+            retried: 0,
         }
     }
 
@@ -74,6 +78,13 @@ impl Recorder {
     pub fn record_ok(&mut self, latency: Duration) {
         self.ok += 1;
         self.latency.saturating_record(micros(latency));
+    }
+
+    /// A query took `attempts` sends (0: it failed before any, e.g. an invalid model name).
+    pub fn record_attempts(&mut self, attempts: u32) {
+        if attempts > 1 {
+            self.retried += 1;
+        }
     }
 
     /// A query failed.
@@ -109,6 +120,7 @@ impl Recorder {
         self.sent += other.sent;
         self.ok += other.ok;
         self.answered_errors += other.answered_errors;
+        self.retried += other.retried;
         for (label, n) in &other.errors {
             self.count(label, *n);
         }
@@ -142,6 +154,10 @@ mod tests {
         });
         r.record_lost(2);
         r.record_lost(0);
+        for attempts in [1, 2, 0, 5] {
+            r.record_attempts(attempts);
+        }
+        assert_eq!(r.retried, 2);
         assert_eq!((r.sent, r.ok, r.answered()), (3, 1, 2));
         assert_eq!(r.errors.get("overloaded"), Some(&1));
         assert_eq!(r.errors.get("timeout"), Some(&1));

@@ -68,6 +68,9 @@ pub struct Report {
     /// Failed queries by code: server codes, `timeout` (no reply in time), `lost` (no reply at
     /// all), and other client-side failures.
     pub errors: BTreeMap<String, u64>,
+    /// Queries the client sent more than once (retried after a timeout, a lost replica,
+    /// `shutting_down` or `overloaded`), whatever their outcome.
+    pub retried: u64,
     /// The servers' side, from their stats before and after the run (`None` if they did not
     /// answer the stats query).
     pub server: Option<ServerSide>,
@@ -94,6 +97,7 @@ impl Report {
             latency_us: LatencyStats::from(&rec.latency),
             send_lag_us: open.then(|| LatencyStats::from(&rec.send_lag)),
             errors: rec.errors.clone(),
+            retried: rec.retried,
             server,
             run,
         }
@@ -155,6 +159,10 @@ impl Report {
                 .map(|(k, n)| format!("{k} {n}"))
                 .collect();
             writeln!(out, "errors: {}", list.join(", "))?;
+        }
+        if self.retried > 0 {
+            let share = 100.0 * self.retried as f64 / self.sent.max(1) as f64;
+            writeln!(out, "retried: {} ({share:.2} % of sent)", self.retried)?;
         }
         match &self.server {
             None => writeln!(out, "server: no stats (the stats query was not answered)")?,
