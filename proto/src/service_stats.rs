@@ -53,6 +53,9 @@ pub struct FrameCounts {
     pub rejected: u64,
     /// Frames dropped unread because newer ones filled the inbox (backpressure).
     pub dropped: u64,
+    /// Frames of streams another replica serves, left to it (with several replicas each stream
+    /// has one owner among them; docs/protocol.md, section 17).
+    pub elsewhere: u64,
 }
 
 /// The ROS 2 interface: tracks kept now, messages and objects received, forecasts published.

@@ -47,14 +47,9 @@ WORKLOAD=(--agents 10 --samples 20 --horizon 12 --codec bincode --warmup 2 --dur
 SERVER_ENV=(NEUROSYM_WORKERS=1 RUST_LOG=warn)
 ZENOH_SERVER=(--no-multicast-scouting)
 
-log() { printf '[load %s] %s\n' "$(date -u +%H:%M:%S)" "$*" >&2; }
-die() { log "error: $*"; exit 2; }
-skip() {
-  log "************************************************************************"
-  log "SKIPPED: $*"
-  log "************************************************************************"
-  exit 0
-}
+LOG_TAG=load
+# shellcheck source=../script-lib.sh
+. "$ROOT/tests/script-lib.sh"
 
 command -v jq >/dev/null || die "jq missing"
 command -v taskset >/dev/null || die "taskset missing (util-linux)"
@@ -153,7 +148,6 @@ measure() {
   awk -v a="$p0" -v b="$(proc_cpu "$SERVER_PID")" -v hz="$hz" 'BEGIN { printf "%.2f", (b - a) / hz }' >"$file.srv"
 }
 
-ROWS=()
 # round LAYOUT I: capacity, then 50 % of it, on a fresh server.
 round() {
   local layout="$1" i="$2" cap rate sat="$OUT/$1-$2-closed.json" half="$OUT/$1-$2-half.json"

@@ -72,14 +72,9 @@ SERVER_CTRS=(neurosym-server-pod-0-neurosym-server neurosym-server-pod-1-neurosy
 VOLUMES=(neurosym-models neurosym-server)
 SCENE="$ROOT/examples/scene-crossing.json"
 
-log() { printf '[podman-kube %s] %s\n' "$(date -u +%H:%M:%S)" "$*" >&2; }
-die() { log "error: $*"; exit 2; }
-skip() {
-  log "************************************************************************"
-  log "SKIPPED: $*"
-  log "************************************************************************"
-  exit 0
-}
+LOG_TAG=podman-kube
+# shellcheck source=../script-lib.sh
+. "$ROOT/tests/script-lib.sh"
 ms() { date +%s%3N; }
 secs_since() { awk -v a="$1" -v b="$(ms)" 'BEGIN { printf "%.1f", (b - a) / 1000 }'; }
 
@@ -177,13 +172,6 @@ server_mb="$(podman image inspect -f '{{.Size}}' "localhost/neurosym-server:$TAG
 podman run --rm --network none "localhost/zenohd:$TAG" --version >"$WORK/trial.txt" 2>&1 ||
   skip "podman cannot run a container here: $(tail -2 "$WORK/trial.txt" | tr '\n' ' ')"
 
-FAILED=0
-ROWS=()
-record() { # record CHECK RESULT DETAILS
-  ROWS+=("| $1 | $3 | $2 |")
-  log "$1: $2 ($3)"
-  [ "$2" = PASS ] || FAILED=1
-}
 client() { "$BIN/neurosym" "$1" -c "$ROOT/deploy/zenoh-client.json5" -e "$ROUTER" "${@:2}"; }
 health_is() { # JQ over `neurosym health --format json` (every replica, via the router)
   local out
@@ -329,21 +317,8 @@ left_vols="$(podman volume ls -q | grep -cxF -e "${VOLUMES[0]}" -e "${VOLUMES[1]
 [ "$left_pods$left_vols" = 00 ] && v=PASS || v=FAIL
 record down "$v" "podman kube down, then the volumes and the network, in ${down_s} s ($DOWN_TIMES); left: $left_pods pods, $left_vols volumes"
 
-{
-  echo "podman kube play ($(date -u +%Y-%m-%dT%H:%MZ)): deploy/k8s/zenohd.yaml + server.yaml, podman $PODMAN_VERSION,"
-  echo "network $NET ($SUBNET, router alias zenohd at $ROUTER_IP); planner on the host. Server image ${server_mb} MB."
-  echo "Replica 0 as podman ran it: $sec."
-  echo "Times: $installed, image build ${build_s} s, up ${up_s} s, down ${down_s} s, total ${SECONDS} s."
-  echo
-  echo "| check | counts | result |"
-  echo "|---|---|---|"
-  printf '%s\n' "${ROWS[@]}"
-} >"$WORK/report.md"
-cat "$WORK/report.md"
-cp "$WORK/report.md" "${CARGO_TARGET_DIR:-$ROOT/target}/podman-kube-report.md" 2>/dev/null || true
-if [ "$FAILED" -ne 0 ]; then
-  KEEP_WORK=1
-  log "FAILED"
-  exit 1
-fi
-log "all podman kube checks passed"
+finish podman-kube \
+  "podman kube play ($(date -u +%Y-%m-%dT%H:%MZ)): deploy/k8s/zenohd.yaml + server.yaml, podman $PODMAN_VERSION," \
+  "network $NET ($SUBNET, router alias zenohd at $ROUTER_IP); planner on the host. Server image ${server_mb} MB." \
+  "Replica 0 as podman ran it: $sec." \
+  "Times: $installed, image build ${build_s} s, up ${up_s} s, down ${down_s} s, total ${SECONDS} s."

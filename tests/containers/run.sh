@@ -11,6 +11,9 @@
 #   router    `docker restart` of the router under load: none lost (failures by code reported,
 #             not yet required to be none: see the check)
 #   rolling   `docker restart` of replica 1, then replica 2, under load: none lost
+#   update    a rolling update to a new server image (same binaries, a new label: a new image
+#             id), one replica at a time (`up -d --no-deps`), under load: none lost (failures by
+#             code reported), both replicas on the new image
 #   swap      a model swap under load: a released SGAN checkpoint dropped over `default` in the
 #             models volume; both replicas serve it, none lost
 #   train     the trainer container writes a model into the volume under load: both replicas
@@ -48,14 +51,9 @@ export NEUROSYM_ROUTER_PUBLISH="127.0.0.1:" # a free host port (the test uses th
 ROUTER="tcp/$NEUROSYM_ROUTER_IP:7447"
 POLL_MS=500 # NEUROSYM_POLL_INTERVAL_MS in deploy/compose.yaml
 
-log() { printf '[containers %s] %s\n' "$(date -u +%H:%M:%S)" "$*" >&2; }
-die() { log "error: $*"; exit 2; }
-skip() {
-  log "************************************************************************"
-  log "SKIPPED: $*"
-  log "************************************************************************"
-  exit 0
-}
+LOG_TAG=containers
+# shellcheck source=../script-lib.sh
+. "$ROOT/tests/script-lib.sh"
 
 # ---- the engine: use a running one, else start dockerd (and stop it at the end) ----
 # shellcheck source=tests/containers/engine.sh
@@ -75,6 +73,7 @@ cleanup() {
   for name in "${!PID[@]}"; do kill -KILL "${PID[$name]}" 2>/dev/null; wait "${PID[$name]}" 2>/dev/null; done
   if [ -n "${KEEP_WORK:-}" ]; then compose logs --no-color >"$WORK/compose.log" 2>&1; fi
   compose --profile train --profile load down -v --remove-orphans >/dev/null 2>&1
+  docker image rm "neurosym-server:$NEUROSYM_TAG-next" >/dev/null 2>&1
   [ -z "${NEUROSYM_TLS_DIR:-}" ] || compose -f "$ROOT/deploy/compose.tls.yaml" down -v >/dev/null 2>&1
   engine_stop
   [ -n "${KEEP_WORK:-}" ] || rm -rf "$WORK"
@@ -108,13 +107,6 @@ health_is() { # JQ over `neurosym health --format json` (every replica, via the 
 both_healthy() { [ "$(docker_health server-1)" = healthy ] && [ "$(docker_health server-2)" = healthy ]; }
 settled() { both_healthy && health_is 'length == 2 and all(.[]; .status == "ok")'; }
 
-FAILED=0
-ROWS=()
-record() { # record CHECK RESULT DETAILS
-  ROWS+=("| $1 | $3 | $2 |")
-  log "$1: $2 ($3)"
-  [ "$2" = PASS ] || FAILED=1
-}
 
 # load_start NAME SECONDS [ARGS...]: open-loop load from the host through the router.
 load_start() {
@@ -214,6 +206,34 @@ done
 roll_s=$((SECONDS - t0))
 load_check rolling ", both restarted in ${roll_s} s"
 wait_for "settled after rolling" 60 settled || record rolling FAIL "replicas did not settle"
+
+# ---- update: a rolling update of the server image, one replica at a time, under load ----
+# The new image: the same binaries with a revision label, so a new image id (what a release
+# gives). Each replica in turn is recreated from it (`up -d --no-deps`: SIGTERM, drain, a new
+# container); the next only once it is healthy.
+printf 'FROM neurosym-server:%s\nLABEL org.neurosym.revision=update-test\n' "$NEUROSYM_TAG" |
+  docker build -q -t "neurosym-server:$NEUROSYM_TAG-next" - >/dev/null
+next_id="$(docker image inspect -f '{{.Id}}' "neurosym-server:$NEUROSYM_TAG-next")"
+load_start update 40
+sleep 3
+t0=$SECONDS
+for s in server-1 server-2; do
+  NEUROSYM_TAG="$NEUROSYM_TAG-next" compose up -d --no-deps "$s" >"$WORK/update-$s.log" 2>&1 ||
+    log "update of $s failed: $(tail -2 "$WORK/update-$s.log")"
+  CID[$s]="$(compose ps -q "$s")"
+  wait_for "$s healthy on the new image" 30 both_healthy || break
+done
+update_s=$((SECONDS - t0))
+running=0
+for s in server-1 server-2; do
+  [ "$(docker inspect -f '{{.Image}}' "$(container "$s")")" = "$next_id" ] && running=$((running + 1))
+done
+# Passes on none lost only: while a replica is recreated (stop, drain, a new container, its
+# health check: about 10 s) the other carries the whole load, 50 % of two replicas' capacity
+# being all of one, so some queries may end `overloaded` after their backoff; the row reports them.
+load_check update ", $running / 2 replicas on the new image after ${update_s} s, failures allowed (none lost)" lost-only
+[ "$running" = 2 ] || record "update (image)" FAIL "$running / 2 replicas run the new image"
+wait_for "settled after the update" 60 settled || record update FAIL "replicas did not settle"
 
 # ---- train: the trainer writes trained.safetensors into the volume, under load ----
 # A tiny run (the compose file's own command trains longer): the point is the file's path.
@@ -389,20 +409,7 @@ else
 fi
 tls_compose down -v >/dev/null 2>&1
 
-{
-  echo "Container tests ($(date -u +%Y-%m-%dT%H:%MZ)): deploy/compose.yaml (zenohd + 2 replicas, cpus 1,"
-  echo "workers 1, $ro), network $NEUROSYM_SUBNET; planner on the host;"
-  echo "open loop ${RATE}/s, one retry, per-attempt timeout 2000 ms, K = 4. Server image ${server_mb} MB."
-  echo
-  echo "| check | counts | result |"
-  echo "|---|---|---|"
-  printf '%s\n' "${ROWS[@]}"
-} >"$WORK/report.md"
-cat "$WORK/report.md"
-cp "$WORK/report.md" "${CARGO_TARGET_DIR:-$ROOT/target}/containers-report.md" 2>/dev/null || true
-if [ "$FAILED" -ne 0 ]; then
-  KEEP_WORK=1
-  log "FAILED; logs kept in $WORK"
-  exit 1
-fi
-log "all container checks passed"
+finish containers \
+  "Container tests ($(date -u +%Y-%m-%dT%H:%MZ)): deploy/compose.yaml (zenohd + 2 replicas, cpus 1," \
+  "workers 1, $ro), network $NEUROSYM_SUBNET; planner on the host;" \
+  "open loop ${RATE}/s, one retry, per-attempt timeout 2000 ms, K = 4. Server image ${server_mb} MB."

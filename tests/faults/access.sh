@@ -25,8 +25,9 @@ TAG="${FAULTS_TAG:-$$}"
 NS="nsym-$TAG-acl"
 ROUTER="tls/127.0.0.1:7448"
 
-log() { printf '[access %s] %s\n' "$(date -u +%H:%M:%S)" "$*" >&2; }
-die() { log "error: $*"; exit 2; }
+LOG_TAG=access
+# shellcheck source=../script-lib.sh
+. "$ROOT/tests/script-lib.sh"
 
 if ! ip netns add "$NS" 2>/dev/null; then
   log "SKIPPED: cannot create network namespaces here (needs root / CAP_NET_ADMIN and iproute2)"
@@ -102,7 +103,6 @@ for _ in $(seq 1 50); do
 done
 [ "$up" = 1 ] || { KEEP_WORK=1; die "the replica never answered the planner (logs in $WORK): $(tail -2 "$WORK/wait.out")"; }
 
-FAILED=0
 # expect ok|fail CASE WHAT WHY CMD...: CMD must succeed, or fail with WHY in its output (a
 # failure for another reason, a broken command say, fails the case).
 expect() {

@@ -45,8 +45,9 @@ DEFAULT_MODEL="$ROOT/models/default.safetensors"
 TAG="${FAULTS_TAG:-$$}"
 NS_RT="nsym-$TAG-rt" NS_S1="nsym-$TAG-s1" NS_S2="nsym-$TAG-s2" NS_CL="nsym-$TAG-cl"
 
-log() { printf '[faults %s] %s\n' "$(date -u +%H:%M:%S)" "$*" >&2; }
-die() { log "error: $*"; exit 2; }
+LOG_TAG=faults
+# shellcheck source=../script-lib.sh
+. "$ROOT/tests/script-lib.sh"
 
 # ---- preconditions: skip only where namespaces cannot be created ----
 if ! ip netns add "nsym-$TAG-probe" 2>/dev/null; then
@@ -215,8 +216,6 @@ settled() {
   esac
 }
 
-FAILED=0
-ROWS=()
 phase() {
   local name="$1" out="$WORK/$1.json"
   log "phase $name: ${RATE}/s for ${DURATION}s, fault at +${AT}s"

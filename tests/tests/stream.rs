@@ -246,7 +246,7 @@ async fn a_flood_is_bounded_and_every_frame_is_accounted_for() -> TestResult {
     let s = eventually("every frame that arrived to be handled", || async {
         let s = server.stats().await?.streams;
         let f = &s.frames;
-        let handled = f.accepted + f.rejected + f.dropped;
+        let handled = f.accepted + f.rejected + f.dropped + f.elsewhere;
         let forecasts = s.forecasts.total() + s.forecasts_dropped;
         if seen.get().0 != f.received {
             seen.set((f.received, std::time::Instant::now()));
@@ -358,4 +358,79 @@ async fn a_stream_forecast_and_a_predict_query_share_one_batch() -> TestResult {
         "one forward for the query and the stream's forecast"
     );
     server.stop().await
+}
+
+/// Two replicas that see each other: each stream is served by one of them (its owner by
+/// rendezvous hashing), so a stream's subscriber gets one forecast per frame, not two; the
+/// other counts the frames as `elsewhere`. When the owner stops, the other takes its streams.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn each_stream_is_served_by_one_replica_and_moves_when_it_goes() -> TestResult {
+    let models = tempfile::tempdir()?;
+    let a = start_server(test_config(models.path())).await?;
+    let b = neurosym_e2e::start_replica(
+        test_config(models.path()),
+        &neurosym_e2e::free_endpoint()?,
+        &[&a.endpoint],
+    )
+    .await?;
+    let config = peer_config(&[], &[&a.endpoint, &b.endpoint])?;
+    let opts = ClientOptions {
+        discovery: false,
+        ..ClientOptions::default()
+    };
+    let client = within("the client session", Client::connect(config, opts)).await??;
+    // Each replica sees the other's token before the frames start.
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    let names: Vec<String> = (0..8).map(|i| format!("robot-{i}")).collect();
+    let mut streams = Vec::new();
+    for name in &names {
+        streams.push(client.open_stream(name).await?);
+    }
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let frames = 4u64;
+    for seq in 0..frames {
+        for s in &streams {
+            s.publish(&frame(seq, seq as f64 * 0.4, &[("p", seq as f64 * 0.5)]))
+                .await?;
+        }
+        for s in &streams {
+            next_forecast(s).await?;
+        }
+    }
+    // No second forecast of any frame arrives.
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    for s in &streams {
+        assert!(
+            s.try_next()?.is_none(),
+            "stream {} got a duplicate",
+            s.name()
+        );
+    }
+    let (sa, sb) = (a.stats().await?.streams, b.stats().await?.streams);
+    let total = frames * names.len() as u64;
+    assert_eq!((sa.frames.received, sb.frames.received), (total, total));
+    assert_eq!(
+        sa.frames.accepted + sb.frames.accepted,
+        total,
+        "{sa:?} {sb:?}"
+    );
+    assert_eq!(sa.frames.elsewhere + sb.frames.elsewhere, total);
+    assert!(
+        sa.frames.accepted > 0 && sb.frames.accepted > 0,
+        "8 streams on one replica"
+    );
+    // A stops: B serves every stream (with a clean history for the ones it takes over).
+    a.stop().await?;
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    for s in &streams {
+        s.publish(&frame(frames, frames as f64 * 0.4, &[("p", 2.0)]))
+            .await?;
+        next_forecast(s).await?;
+    }
+    let after = b.stats().await?.streams;
+    assert_eq!(
+        after.frames.accepted,
+        sb.frames.accepted + names.len() as u64
+    );
+    b.stop().await
 }

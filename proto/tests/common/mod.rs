@@ -252,6 +252,7 @@ pub fn stats() -> Stats {
                 accepted: 990,
                 rejected: 4,
                 dropped: 6,
+                elsewhere: 0,
             },
             forecasts: OutcomeCounts {
                 ok: 980,

@@ -115,7 +115,7 @@ async fn serve(
     .context("the first scan of the models folder panicked")?;
     let queue = Arc::new(BatchQueue::new(cfg.queue_capacity.get()));
     let qtc = QtcService::start(session, cfg.clone(), registry.clone()).await?;
-    let streams = StreamService::start(session, cfg.clone(), queue.clone()).await?;
+    let streams = StreamService::start(session, cfg.clone(), queue.clone(), &zid).await?;
     let ros2 = Ros2Service::start(session, cfg.clone(), queue.clone(), stats.clone()).await?;
     let ctx = Arc::new(WorkerContext {
         cfg: cfg.clone(),

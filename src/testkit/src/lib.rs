@@ -134,10 +134,20 @@ pub async fn start_cv_server_on(endpoint: &str) -> anyhow::Result<TestServer> {
 /// Starts `neurosym_server::run(cfg, ..)` listening on `endpoint` (`tcp/127.0.0.1:<port>`) and
 /// returns once it answers.
 pub async fn start_server_on(cfg: ServeConfig, endpoint: &str) -> anyhow::Result<TestServer> {
+    start_replica(cfg, endpoint, &[]).await
+}
+
+/// [`start_server_on`], the server's session also connected to `peers` (other replicas'
+/// endpoints: replicas that see each other, as behind a router).
+pub async fn start_replica(
+    cfg: ServeConfig,
+    endpoint: &str,
+    peers: &[&str],
+) -> anyhow::Result<TestServer> {
     init_logs();
     let endpoint = endpoint.to_string();
     let port = port_of(&endpoint)?;
-    let server_config = peer_config(&[&endpoint], &[])?;
+    let server_config = peer_config(&[&endpoint], peers)?;
     let (tx, rx) = oneshot::channel::<()>();
     let handle = tokio::spawn(neurosym_server::run(cfg, server_config, async {
         let _ = rx.await;

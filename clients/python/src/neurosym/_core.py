@@ -140,3 +140,23 @@ def with_overrides(snap: Snapshot | dict, overrides: dict[str, Any]) -> dict[str
 
 def check_model(model: str) -> str:
     return keys.check_chunk(model, "model")
+
+
+class ClientBase:
+    """What ``Client`` and ``AsyncClient`` share that needs no waiting."""
+
+    _core: Core
+
+    @property
+    def session(self) -> zenoh.Session:
+        """The zenoh session."""
+        return self._core.session
+
+    @property
+    def options(self) -> ClientOptions:
+        """The options the client was made with."""
+        return self._core.options
+
+    def replicas(self) -> list[str]:
+        """The zenoh ids of the replicas known now (empty without discovery)."""
+        return self._core.replicas.known() if self._core.replicas is not None else []

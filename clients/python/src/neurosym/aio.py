@@ -11,7 +11,7 @@ from typing import Any, Iterable
 import zenoh
 
 from . import keys
-from ._core import Core, check_model, with_overrides
+from ._core import ClientBase, Core, check_model, with_overrides
 from .client import DISCOVERY_WAIT, open_session
 from .messages import Forecast, Health, ModelList, QtcLabels, Snapshot, Stats
 from .options import ClientOptions
@@ -19,7 +19,7 @@ from .retry import Attempt, Sleep, WaitReplica, predict_plan
 from .stream import Stream
 
 
-class AsyncClient:
+class AsyncClient(ClientBase):
     """A client of the forecast service for asyncio programs.
 
     ``await AsyncClient.connect(connect=[...])`` opens its own session (closed by
@@ -49,20 +49,6 @@ class AsyncClient:
     async def close(self) -> None:
         """Stops discovery, and closes the session if the client opened it."""
         await asyncio.to_thread(self._core.close)
-
-    @property
-    def session(self) -> zenoh.Session:
-        """The zenoh session."""
-        return self._core.session
-
-    @property
-    def options(self) -> ClientOptions:
-        """The options the client was made with."""
-        return self._core.options
-
-    def replicas(self) -> list[str]:
-        """The zenoh ids of the replicas known now."""
-        return self._core.replicas.known() if self._core.replicas is not None else []
 
     async def wait_for_replicas(self, n: int = 1, timeout: float = 1.0) -> int:
         """Waits until ``n`` replicas are known or ``timeout`` passes; how many are known."""

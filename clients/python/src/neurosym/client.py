@@ -14,7 +14,7 @@ from typing import Any, Iterable
 import zenoh
 
 from . import keys
-from ._core import Core, check_model, with_overrides
+from ._core import ClientBase, Core, check_model, with_overrides
 from .config import zenoh_config
 from .errors import ZenohError
 from .messages import Forecast, Health, ModelList, QtcLabels, Snapshot, Stats
@@ -26,7 +26,7 @@ from .stream import Stream
 DISCOVERY_WAIT = 0.5
 
 
-class Client:
+class Client(ClientBase):
     """A client of the forecast service.
 
     ``Client.connect(connect=["tcp/127.0.0.1:7447"])`` opens its own session (closed by
@@ -57,20 +57,6 @@ class Client:
     def close(self) -> None:
         """Stops discovery, and closes the session if the client opened it."""
         self._core.close()
-
-    @property
-    def session(self) -> zenoh.Session:
-        """The zenoh session."""
-        return self._core.session
-
-    @property
-    def options(self) -> ClientOptions:
-        """The options the client was made with."""
-        return self._core.options
-
-    def replicas(self) -> list[str]:
-        """The zenoh ids of the replicas known now (empty without discovery)."""
-        return self._core.replicas.known() if self._core.replicas is not None else []
 
     def wait_for_replicas(self, n: int = 1, timeout: float = 1.0) -> int:
         """Waits until ``n`` replicas are known or ``timeout`` passes; how many are known."""

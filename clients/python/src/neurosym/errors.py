@@ -31,52 +31,26 @@ class ServerError(NeurosymError):
         return self.code
 
 
-class BadRequest(ServerError):
-    """The request could not be decoded, or broke a limit or a rule: fix it."""
-
-    code = "bad_request"
+def _code(name: str, code: str, doc: str) -> type[ServerError]:
+    return type(name, (ServerError,), {"code": code, "__doc__": doc, "__module__": __name__})
 
 
-class UnknownModel(ServerError):
-    """No model of that name is loaded (``Client.models()`` lists those that are)."""
-
-    code = "unknown_model"
-
-
-class Overloaded(ServerError):
-    """The server's queue is full: retried after a backoff, on another replica when known."""
-
-    code = "overloaded"
-
-
-class Internal(ServerError):
-    """A bug or a failed forward pass on the server."""
-
-    code = "internal"
-
-
-class UnsupportedVersion(ServerError):
-    """The message's ``version`` is not one the server speaks."""
-
-    code = "unsupported_version"
-
-
-class PayloadTooLarge(ServerError):
-    """The payload is larger than the server's ``max_payload_bytes``."""
-
-    code = "payload_too_large"
-
-
-class ShuttingDown(ServerError):
-    """The server is draining before exit: retried on another replica."""
-
-    code = "shutting_down"
-
-
-class DeadlineExceeded(ServerError):
-    """The request's deadline passed while it was queued, so it was not run (never retried)."""
-
-    code = "deadline_exceeded"
+BadRequest = _code("BadRequest", "bad_request",
+                   "The request could not be decoded, or broke a limit or a rule: fix it.")
+UnknownModel = _code("UnknownModel", "unknown_model",
+                     "No model of that name is loaded (``Client.models()`` lists those that are).")
+Overloaded = _code("Overloaded", "overloaded",
+                   "The server's queue is full: retried after a backoff, on another replica.")
+Internal = _code("Internal", "internal", "A bug or a failed forward pass on the server.")
+UnsupportedVersion = _code("UnsupportedVersion", "unsupported_version",
+                           "The message's ``version`` is not one the server speaks.")
+PayloadTooLarge = _code("PayloadTooLarge", "payload_too_large",
+                        "The payload is larger than the server's ``max_payload_bytes``.")
+ShuttingDown = _code("ShuttingDown", "shutting_down",
+                     "The server is draining before exit: retried on another replica.")
+DeadlineExceeded = _code("DeadlineExceeded", "deadline_exceeded",
+                         "The request's deadline passed while it was queued, so it was not run "
+                         "(never retried).")
 
 
 #: The exception class of every server error code.

@@ -146,6 +146,10 @@ class FrameCounts(WireMessage):
     """Frames added to a stream's history."""
     dropped: int = 0
     """Frames dropped unread because newer ones filled the inbox (backpressure)."""
+    elsewhere: int = 0
+    """Frames of streams another replica serves, left to it (with several replicas each stream
+    has one owner among them; docs/protocol.md, section 17).
+    """
     received: int = 0
     """Frames received."""
     rejected: int = 0
@@ -154,6 +158,7 @@ class FrameCounts(WireMessage):
     __wire__ = {
         'accepted': Spec.INT,
         'dropped': Spec.INT,
+        'elsewhere': Spec.INT,
         'received': Spec.INT,
         'rejected': Spec.INT,
     }
@@ -639,7 +644,7 @@ class StreamStats(WireMessage):
     """Forecasts skipped because a newer frame of the same stream superseded them before a
     worker took them (backpressure).
     """
-    frames: FrameCounts = field(default_factory=lambda: FrameCounts.from_json({'accepted': 0, 'dropped': 0, 'received': 0, 'rejected': 0}))
+    frames: FrameCounts = field(default_factory=lambda: FrameCounts.from_json({'accepted': 0, 'dropped': 0, 'elsewhere': 0, 'received': 0, 'rejected': 0}))
     """Frames received, and what became of them."""
     latency_us: LatencySummary = field(default_factory=lambda: LatencySummary.from_json({'count': 0, 'max': 0, 'mean': 0.0, 'p50': 0, 'p90': 0, 'p99': 0, 'p999': 0}))
     """Frame arrival to forecast publication, microseconds."""
@@ -960,7 +965,7 @@ class Stats(WireMessage):
     """The QTC labeller's queries (`neurosym/v1/qtc`); zero from servers without it."""
     ros2: Ros2Stats = field(default_factory=lambda: Ros2Stats.from_json({'enabled': False, 'forecasts': {'bad_request': 0, 'deadline_exceeded': 0, 'internal': 0, 'ok': 0, 'overloaded': 0, 'payload_too_large': 0, 'shutting_down': 0, 'unknown_model': 0, 'unsupported_version': 0}, 'forecasts_dropped': 0, 'latency_us': {'count': 0, 'max': 0, 'mean': 0.0, 'p50': 0, 'p90': 0, 'p99': 0, 'p999': 0}, 'messages': {'accepted': 0, 'bad_cdr': 0, 'dropped': 0, 'frame_changed': 0, 'limit': 0, 'out_of_order': 0, 'received': 0, 'wrong_type': 0}, 'objects': {'bad_value': 0, 'ignored': 0, 'restarted': 0, 'taken': 0, 'unknown_label': 0}, 'tracks': 0}))
     """The ROS 2 interface; zero (`enabled: false`) from servers without it."""
-    streams: StreamStats = field(default_factory=lambda: StreamStats.from_json({'agents': 0, 'agents_expired': 0, 'forecasts': {'bad_request': 0, 'deadline_exceeded': 0, 'internal': 0, 'ok': 0, 'overloaded': 0, 'payload_too_large': 0, 'shutting_down': 0, 'unknown_model': 0, 'unsupported_version': 0}, 'forecasts_dropped': 0, 'frames': {'accepted': 0, 'dropped': 0, 'received': 0, 'rejected': 0}, 'latency_us': {'count': 0, 'max': 0, 'mean': 0.0, 'p50': 0, 'p90': 0, 'p99': 0, 'p999': 0}, 'memory_bytes': 0, 'streams': 0, 'streams_expired': 0}))
+    streams: StreamStats = field(default_factory=lambda: StreamStats.from_json({'agents': 0, 'agents_expired': 0, 'forecasts': {'bad_request': 0, 'deadline_exceeded': 0, 'internal': 0, 'ok': 0, 'overloaded': 0, 'payload_too_large': 0, 'shutting_down': 0, 'unknown_model': 0, 'unsupported_version': 0}, 'forecasts_dropped': 0, 'frames': {'accepted': 0, 'dropped': 0, 'elsewhere': 0, 'received': 0, 'rejected': 0}, 'latency_us': {'count': 0, 'max': 0, 'mean': 0.0, 'p50': 0, 'p90': 0, 'p99': 0, 'p999': 0}, 'memory_bytes': 0, 'streams': 0, 'streams_expired': 0}))
     """The streaming mode (`neurosym/v1/observe/*`); zero from servers without it."""
     version: int = 1
     """Protocol version; 1."""

@@ -210,14 +210,15 @@ fn write_interfaces(s: &Stats, mut out: impl Write) -> io::Result<()> {
         let f = &st.frames;
         writeln!(
             out,
-            "  streams   {} now, {} agents, {} KiB; frames {} received, {} accepted, {} rejected, {} dropped",
+            "  streams   {} now, {} agents, {} KiB; frames {} received, {} accepted, {} rejected, {} dropped, {} left to other replicas",
             st.streams,
             st.agents,
             st.memory_bytes / 1024,
             f.received,
             f.accepted,
             f.rejected,
-            f.dropped
+            f.dropped,
+            f.elsewhere
         )?;
         writeln!(
             out,

@@ -18,6 +18,8 @@ pub struct StreamCounters {
     pub rejected: AtomicU64,
     /// Frames dropped unread (inbox full, or after shutdown began).
     pub dropped: AtomicU64,
+    /// Frames of streams another replica owns, left to it.
+    pub elsewhere: AtomicU64,
     /// Forecasts superseded before a worker took them.
     pub forecasts_dropped: AtomicU64,
     /// Agents dropped unseen.
@@ -52,6 +54,7 @@ impl StreamCounters {
                 accepted: get(&self.accepted),
                 rejected: get(&self.rejected),
                 dropped: get(&self.dropped),
+                elsewhere: get(&self.elsewhere),
             },
             forecasts: self.forecasts.outcomes(),
             forecasts_dropped: get(&self.forecasts_dropped),

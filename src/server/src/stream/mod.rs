@@ -18,6 +18,13 @@
 //! Nothing queues without bound: the inbox and the predict queue are bounded, the predict queue
 //! holds at most one forecast per stream, and streams are bounded by `stream.max_streams`.
 //!
+//! # Several replicas
+//!
+//! Every replica subscribes to every stream's frames, but only one serves each stream: its
+//! owner among the live replicas ([`owner`]: rendezvous hashing over their liveliness tokens).
+//! The others count the frame (`frames.elsewhere`) and leave it. When the owner goes, the
+//! stream moves to the next replica in its ranking, which starts it with a clean history.
+//!
 //! # Restarts
 //!
 //! Histories live in memory only. A restarted server starts every stream with a clean
@@ -31,6 +38,7 @@ mod counters;
 mod error;
 mod ingest;
 mod outbox;
+mod owner;
 mod request;
 mod sink;
 mod table;
@@ -55,6 +63,7 @@ use crate::queue::BatchQueue;
 use counters::{StreamCounters, add};
 use ingest::{Ingest, RawFrame};
 use outbox::Outbox;
+use owner::Owners;
 
 /// The running streaming mode: its subscriber and threads.
 pub struct StreamService {
@@ -74,12 +83,13 @@ impl std::fmt::Debug for StreamService {
 
 impl StreamService {
     /// Starts the stream thread, which hands due forecasts to `sink` (the predict queue), and
-    /// subscribes to `neurosym/v1/observe/*` (nothing when `stream.enabled` is off: the counters
-    /// stay zero).
+    /// subscribes to `neurosym/v1/observe/*`, serving the streams this replica (`zid`) owns
+    /// (nothing when `stream.enabled` is off: the counters stay zero).
     pub async fn start(
         session: &zenoh::Session,
         cfg: Arc<ServeConfig>,
         sink: Arc<dyn ForecastSink>,
+        zid: &str,
     ) -> anyhow::Result<Self> {
         let counters = Arc::new(StreamCounters::default());
         let inbox = Arc::new(BatchQueue::new(cfg.stream.inbox_capacity.get()));
@@ -110,9 +120,10 @@ impl StreamService {
         };
         let thread = ingest.context("cannot start the stream thread")?;
         lock(&service.threads).push(thread);
+        let owners = Owners::start(session, zid).await?;
         let subscriber = session
             .declare_subscriber(keys::OBSERVE_ANY)
-            .callback(move |sample| on_frame(&inbox, &counters, sample))
+            .callback(move |sample| on_frame(&inbox, &counters, &owners, sample))
             .await
             .map_err(|e| anyhow!("cannot subscribe to {}: {e}", keys::OBSERVE_ANY))?;
         *lock(&service.subscriber) = Some(subscriber);
@@ -155,14 +166,24 @@ fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     m.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
-/// The subscriber callback: count, and queue the raw frame (dropping the oldest when full).
-fn on_frame(inbox: &BatchQueue<RawFrame>, counters: &StreamCounters, sample: Sample) {
+/// The subscriber callback: count, and queue the raw frame of a stream this replica owns
+/// (dropping the oldest when full).
+fn on_frame(
+    inbox: &BatchQueue<RawFrame>,
+    counters: &StreamCounters,
+    owners: &Owners,
+    sample: Sample,
+) {
     add(&counters.received, 1);
     let Some(stream) = keys::stream_from_observe_key(sample.key_expr().as_str()) else {
         // A key the wildcard matched that is no plain name: there is no stream to answer on.
         add(&counters.rejected, 1);
         return;
     };
+    if !owners.owns(stream) {
+        add(&counters.elsewhere, 1);
+        return;
+    }
     let payload = sample.payload().clone();
     let first = payload
         .slices()
