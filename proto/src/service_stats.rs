@@ -88,6 +88,9 @@ pub struct Ros2MessageCounts {
     pub received: u64,
     /// Messages whose people were added to the histories.
     pub accepted: u64,
+    /// Messages of input topics another replica serves, left to it (with several replicas each
+    /// input topic has one owner among them, as a stream does; docs/ros2.md).
+    pub elsewhere: u64,
     /// Dropped unread because newer ones filled the inbox (backpressure).
     pub dropped: u64,
     /// Not valid CDR for the topic's type.

@@ -247,7 +247,7 @@ def open_session(args):
         key, value = item.split(':', 1)
         conf.insert_json5(key, value)
     conf.insert_json5('mode', json.dumps(args.mode))
-    conf.insert_json5('connect/endpoints', json.dumps([args.connect]))
+    conf.insert_json5('connect/endpoints', json.dumps(args.connect.split(',')))
     conf.insert_json5('scouting/multicast/enabled', 'false')
     conf.insert_json5('timestamping/enabled', 'true')  # as the ROS default session config
     return zenoh.open(conf)
@@ -389,7 +389,7 @@ def cmd_graph(args):
 
 def main(argv=None):
     common = argparse.ArgumentParser(add_help=False)
-    common.add_argument('--connect', default='tcp/127.0.0.1:7447', help='zenoh endpoint (router)')
+    common.add_argument('--connect', default='tcp/127.0.0.1:7447', help='zenoh endpoint (router); several separated by commas')
     common.add_argument('--mode', choices=['client', 'peer'], default='client')
     common.add_argument('--config', help='a zenoh configuration file (JSON5), e.g. TLS and credentials')
     common.add_argument('--cfg', action='append', default=[], metavar='KEY:JSON5',

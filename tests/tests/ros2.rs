@@ -451,3 +451,48 @@ async fn a_flood_is_bounded_and_every_message_is_accounted_for() -> TestResult {
     );
     server.stop().await
 }
+
+/// Two replicas with the ROS 2 interface that see each other: the input topic has one owner, so
+/// each message is forecast once and the robot gets one `PredictedObjects` per message, not two;
+/// the other replica counts the messages as `elsewhere`.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn two_replicas_answer_each_message_once() -> TestResult {
+    let (a, dir) = ros2_server(|c| c.ros2.model = "cv".into()).await?;
+    let mut cfg = test_config(dir.path());
+    cfg.ros2.enabled = true;
+    cfg.ros2.model = "cv".into();
+    let b =
+        neurosym_e2e::start_replica(cfg, &neurosym_e2e::free_endpoint()?, &[&a.endpoint]).await?;
+    tokio::time::sleep(std::time::Duration::from_millis(500)).await;
+    let frames: Vec<Observation> = (0..10)
+        .map(|i| {
+            let t = f64::from(i);
+            serde_json::from_value(json!({
+                "stamp": 0.1 * t, "frame_id": "map",
+                "agents": [{"id": "p", "x": 0.1 * t, "y": 0.0}]
+            }))
+            .unwrap()
+        })
+        .collect();
+    let both = format!("{},{}", a.endpoint, b.endpoint);
+    let mut args = vec!["run", "--rate-hz", "10", "--linger-s", "2"];
+    let file = tempfile::NamedTempFile::new()?;
+    std::fs::write(file.path(), frames_json(&frames, "people"))?;
+    let path = file.path().to_string_lossy().into_owned();
+    args.extend(["--frames", path.as_str(), "--connect", both.as_str()]);
+    let (lines, _) = client(&a, &args).await?;
+    let (ma, mb) = (
+        a.stats().await?.ros2.messages,
+        b.stats().await?.ros2.messages,
+    );
+    assert_eq!((ma.received, mb.received), (10, 10), "{ma:?} {mb:?}");
+    assert_eq!(ma.accepted + mb.accepted, 10, "{ma:?} {mb:?}");
+    assert_eq!(ma.elsewhere + mb.elsewhere, 10, "{ma:?} {mb:?}");
+    let got = of_type(&lines, "PredictedObjects").len();
+    assert!(
+        (1..=10).contains(&got),
+        "{got} PredictedObjects for 10 messages"
+    );
+    a.stop().await?;
+    b.stop().await
+}

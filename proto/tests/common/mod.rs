@@ -270,6 +270,7 @@ pub fn stats() -> Stats {
             messages: Ros2MessageCounts {
                 received: 600,
                 accepted: 590,
+                elsewhere: 0,
                 dropped: 1,
                 bad_cdr: 2,
                 wrong_type: 3,

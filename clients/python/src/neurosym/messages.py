@@ -492,6 +492,10 @@ class Ros2MessageCounts(WireMessage):
     """Not valid CDR for the topic's type."""
     dropped: int = 0
     """Dropped unread because newer ones filled the inbox (backpressure)."""
+    elsewhere: int = 0
+    """Messages of input topics another replica serves, left to it (with several replicas each
+    input topic has one owner among them, as a stream does; docs/ros2.md).
+    """
     frame_changed: int = 0
     """A `frame_id` other than the topic's."""
     limit: int = 0
@@ -507,6 +511,7 @@ class Ros2MessageCounts(WireMessage):
         'accepted': Spec.INT,
         'bad_cdr': Spec.INT,
         'dropped': Spec.INT,
+        'elsewhere': Spec.INT,
         'frame_changed': Spec.INT,
         'limit': Spec.INT,
         'out_of_order': Spec.INT,
@@ -551,7 +556,7 @@ class Ros2Stats(WireMessage):
     """
     latency_us: LatencySummary = field(default_factory=lambda: LatencySummary.from_json({'count': 0, 'max': 0, 'mean': 0.0, 'p50': 0, 'p90': 0, 'p99': 0, 'p999': 0}))
     """Message arrival to `PredictedObjects` publication, microseconds."""
-    messages: Ros2MessageCounts = field(default_factory=lambda: Ros2MessageCounts.from_json({'accepted': 0, 'bad_cdr': 0, 'dropped': 0, 'frame_changed': 0, 'limit': 0, 'out_of_order': 0, 'received': 0, 'wrong_type': 0}))
+    messages: Ros2MessageCounts = field(default_factory=lambda: Ros2MessageCounts.from_json({'accepted': 0, 'bad_cdr': 0, 'dropped': 0, 'elsewhere': 0, 'frame_changed': 0, 'limit': 0, 'out_of_order': 0, 'received': 0, 'wrong_type': 0}))
     """Messages received on the input topics, and what became of them."""
     objects: Ros2ObjectCounts = field(default_factory=lambda: Ros2ObjectCounts.from_json({'bad_value': 0, 'ignored': 0, 'restarted': 0, 'taken': 0, 'unknown_label': 0}))
     """Objects of accepted messages, and what became of them."""
@@ -963,7 +968,7 @@ class Stats(WireMessage):
     """Model files loaded, rejected and unloaded since start; zero from servers without them."""
     qtc: QtcStats = field(default_factory=lambda: QtcStats.from_json({'latency_us': {'count': 0, 'max': 0, 'mean': 0.0, 'p50': 0, 'p90': 0, 'p99': 0, 'p999': 0}, 'requests': {'bad_request': 0, 'deadline_exceeded': 0, 'internal': 0, 'ok': 0, 'overloaded': 0, 'payload_too_large': 0, 'shutting_down': 0, 'unknown_model': 0, 'unsupported_version': 0}}))
     """The QTC labeller's queries (`neurosym/v1/qtc`); zero from servers without it."""
-    ros2: Ros2Stats = field(default_factory=lambda: Ros2Stats.from_json({'enabled': False, 'forecasts': {'bad_request': 0, 'deadline_exceeded': 0, 'internal': 0, 'ok': 0, 'overloaded': 0, 'payload_too_large': 0, 'shutting_down': 0, 'unknown_model': 0, 'unsupported_version': 0}, 'forecasts_dropped': 0, 'latency_us': {'count': 0, 'max': 0, 'mean': 0.0, 'p50': 0, 'p90': 0, 'p99': 0, 'p999': 0}, 'messages': {'accepted': 0, 'bad_cdr': 0, 'dropped': 0, 'frame_changed': 0, 'limit': 0, 'out_of_order': 0, 'received': 0, 'wrong_type': 0}, 'objects': {'bad_value': 0, 'ignored': 0, 'restarted': 0, 'taken': 0, 'unknown_label': 0}, 'tracks': 0}))
+    ros2: Ros2Stats = field(default_factory=lambda: Ros2Stats.from_json({'enabled': False, 'forecasts': {'bad_request': 0, 'deadline_exceeded': 0, 'internal': 0, 'ok': 0, 'overloaded': 0, 'payload_too_large': 0, 'shutting_down': 0, 'unknown_model': 0, 'unsupported_version': 0}, 'forecasts_dropped': 0, 'latency_us': {'count': 0, 'max': 0, 'mean': 0.0, 'p50': 0, 'p90': 0, 'p99': 0, 'p999': 0}, 'messages': {'accepted': 0, 'bad_cdr': 0, 'dropped': 0, 'elsewhere': 0, 'frame_changed': 0, 'limit': 0, 'out_of_order': 0, 'received': 0, 'wrong_type': 0}, 'objects': {'bad_value': 0, 'ignored': 0, 'restarted': 0, 'taken': 0, 'unknown_label': 0}, 'tracks': 0}))
     """The ROS 2 interface; zero (`enabled: false`) from servers without it."""
     streams: StreamStats = field(default_factory=lambda: StreamStats.from_json({'agents': 0, 'agents_expired': 0, 'forecasts': {'bad_request': 0, 'deadline_exceeded': 0, 'internal': 0, 'ok': 0, 'overloaded': 0, 'payload_too_large': 0, 'shutting_down': 0, 'unknown_model': 0, 'unsupported_version': 0}, 'forecasts_dropped': 0, 'frames': {'accepted': 0, 'dropped': 0, 'elsewhere': 0, 'received': 0, 'rejected': 0}, 'latency_us': {'count': 0, 'max': 0, 'mean': 0.0, 'p50': 0, 'p90': 0, 'p99': 0, 'p999': 0}, 'memory_bytes': 0, 'streams': 0, 'streams_expired': 0}))
     """The streaming mode (`neurosym/v1/observe/*`); zero from servers without it."""

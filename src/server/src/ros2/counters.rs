@@ -66,6 +66,7 @@ pub struct Ros2Counters {
     enabled: bool,
     received: AtomicU64,
     accepted: AtomicU64,
+    elsewhere: AtomicU64,
     causes: [AtomicU64; Cause::ALL.len()],
     taken: AtomicU64,
     ignored: AtomicU64,
@@ -93,6 +94,7 @@ impl Ros2Counters {
             enabled,
             received: AtomicU64::new(0),
             accepted: AtomicU64::new(0),
+            elsewhere: AtomicU64::new(0),
             causes: Default::default(),
             taken: AtomicU64::new(0),
             ignored: AtomicU64::new(0),
@@ -110,6 +112,12 @@ impl Ros2Counters {
     pub fn received(&self, topic: &str) {
         add(&self.received, 1);
         self.service.metrics().record_ros2(topic, "received", 1);
+    }
+
+    /// A message of `topic` left to the replica that owns the topic.
+    pub fn elsewhere(&self, topic: &str) {
+        add(&self.elsewhere, 1);
+        self.service.metrics().record_ros2(topic, "elsewhere", 1);
     }
 
     /// A message of `topic` accepted, with `taken` people, `ignored` other objects and
@@ -165,6 +173,7 @@ impl Ros2Counters {
             messages: Ros2MessageCounts {
                 received: get(&self.received),
                 accepted: get(&self.accepted),
+                elsewhere: get(&self.elsewhere),
                 dropped: cause(Cause::Dropped),
                 bad_cdr: cause(Cause::BadCdr),
                 wrong_type: cause(Cause::WrongType),

@@ -38,7 +38,7 @@ use zenoh::sample::Sample;
 use crate::config::ServeConfig;
 use crate::queue::BatchQueue;
 use crate::stats::ServerStats;
-use crate::stream::ForecastSink;
+use crate::stream::{ForecastSink, Owners};
 use counters::{Cause, Ros2Counters};
 use ingest::{Ingest, RawMessage};
 use node::NodePlan;
@@ -97,7 +97,8 @@ impl Ros2Service {
             counters: counters.clone(),
         });
         service.spawn(cfg.clone(), plan.inputs.clone(), sink, outbox)?;
-        service.subscribe(session, &plan.inputs).await?;
+        let owners = Arc::new(Owners::start(session, &session.zid().to_string()).await?);
+        service.subscribe(session, &plan.inputs, &owners).await?;
         service.join_graph(session, &plan.tokens).await?;
         info!(
             node = %format!("{}/{}", ros2.namespace.trim_end_matches('/'), ros2.node_name),
@@ -109,19 +110,29 @@ impl Ros2Service {
         Ok(service)
     }
 
-    /// Subscribes to every input topic (every type on it: wrong ones are counted).
+    /// Subscribes to every input topic (every type on it: wrong ones are counted), taking the
+    /// messages of the topics this replica owns (`owners`: one replica per topic).
     async fn subscribe(
         &self,
         session: &zenoh::Session,
         inputs: &[InputTopic],
+        owners: &Arc<Owners>,
     ) -> anyhow::Result<()> {
         for (index, topic) in inputs.iter().enumerate() {
             let (inbox, counters, name) =
                 (self.inbox.clone(), self.counters.clone(), topic.kind.name());
+            let (owners, fqn) = (owners.clone(), topic.fqn.clone());
             let key = topic.subscription_key();
             let subscriber = session
                 .declare_subscriber(&key)
-                .callback(move |sample| on_message(&inbox, &counters, index, name, sample))
+                .callback(move |sample| {
+                    if owners.owns(&fqn) {
+                        on_message(&inbox, &counters, index, name, sample);
+                    } else {
+                        counters.received(name);
+                        counters.elsewhere(name);
+                    }
+                })
                 .await
                 .map_err(|e| anyhow!("cannot subscribe to {key}: {e}"))?;
             lock(&self.subscribers).push(subscriber);

@@ -21,7 +21,7 @@
 //! # Several replicas
 //!
 //! Every replica subscribes to every stream's frames, but only one serves each stream: its
-//! owner among the live replicas ([`owner`]: rendezvous hashing over their liveliness tokens).
+//! owner among the live replicas ([`Owners`]: rendezvous hashing over their liveliness tokens).
 //! The others count the frame (`frames.elsewhere`) and leave it. When the owner goes, the
 //! stream moves to the next replica in its ranking, which starts it with a clean history.
 //!
@@ -54,6 +54,7 @@ use zenoh::pubsub::Subscriber;
 use zenoh::sample::Sample;
 
 pub use error::StreamError;
+pub use owner::Owners;
 pub use request::{Reply, StreamRequest};
 pub use sink::{ForecastSink, Submitted};
 pub use table::{Due, StreamTable};
@@ -63,7 +64,6 @@ use crate::queue::BatchQueue;
 use counters::{StreamCounters, add};
 use ingest::{Ingest, RawFrame};
 use outbox::Outbox;
-use owner::Owners;
 
 /// The running streaming mode: its subscriber and threads.
 pub struct StreamService {
