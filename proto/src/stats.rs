@@ -54,6 +54,31 @@ pub struct Stats {
     pub model_reloads: ReloadCounts,
 }
 
+impl Default for Stats {
+    /// A replica that has done nothing: version 1, every count zero, no id.
+    fn default() -> Self {
+        Self {
+            version: default_version(),
+            zid: String::new(),
+            uptime_s: 0.0,
+            requests: OutcomeCounts::default(),
+            queue_depth: 0,
+            queue_capacity: 0,
+            batches: 0,
+            batch_size_hist: Vec::new(),
+            latency_us: LatencySummary::default(),
+            queue_us: LatencySummary::default(),
+            inference_us: LatencySummary::default(),
+            models: Vec::new(),
+            qtc: QtcStats::default(),
+            streams: StreamStats::default(),
+            ros2: Ros2Stats::default(),
+            window: None,
+            model_reloads: ReloadCounts::default(),
+        }
+    }
+}
+
 /// A replica's figures over a recent window (the last 50 to 60 s): what `Stats` counts since
 /// start, over `seconds` only.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, JsonSchema)]

@@ -310,26 +310,17 @@ mod tests {
             ..StatsWindow::default()
         };
         let stats = Stats {
-            version: 1,
             zid: "z".into(),
             uptime_s: 600.0,
             requests: OutcomeCounts {
                 ok: 1000,
                 ..OutcomeCounts::default()
             },
-            queue_depth: 0,
             queue_capacity: 8,
             batches: 900,
             batch_size_hist: vec![(1, 900)],
-            latency_us: LatencySummary::default(),
-            queue_us: LatencySummary::default(),
-            inference_us: LatencySummary::default(),
-            models: Vec::new(),
-            qtc: Default::default(),
-            streams: Default::default(),
-            ros2: Default::default(),
             window: Some(window),
-            model_reloads: Default::default(),
+            ..Stats::default()
         };
         let mut out = Vec::new();
         write_stats(&[stats], &mut out)?;

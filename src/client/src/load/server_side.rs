@@ -124,21 +124,8 @@ impl ReplicaRun {
         let zero = Stats {
             version: after.version,
             zid: after.zid.clone(),
-            uptime_s: 0.0,
-            requests: OutcomeCounts::default(),
-            queue_depth: 0,
             queue_capacity: after.queue_capacity,
-            batches: 0,
-            batch_size_hist: Vec::new(),
-            latency_us: LatencySummary::default(),
-            queue_us: LatencySummary::default(),
-            inference_us: LatencySummary::default(),
-            models: Vec::new(),
-            qtc: Default::default(),
-            streams: Default::default(),
-            ros2: Default::default(),
-            window: None,
-            model_reloads: Default::default(),
+            ..Stats::default()
         };
         let b = before.unwrap_or(&zero);
         let batch_size_hist = hist_between(&b.batch_size_hist, &after.batch_size_hist);
@@ -229,26 +216,19 @@ mod tests {
 
     fn stats(zid: &str, ok: u64, hist: Vec<(u32, u64)>, queue: LatencySummary) -> Stats {
         Stats {
-            version: 1,
             zid: zid.into(),
             uptime_s: 1.0,
             requests: OutcomeCounts {
                 ok,
                 ..OutcomeCounts::default()
             },
-            queue_depth: 0,
             queue_capacity: 8,
             batches: hist.iter().map(|(_, c)| c).sum(),
             batch_size_hist: hist,
             latency_us: queue,
             queue_us: queue,
             inference_us: summary(100.0, 1),
-            models: Vec::new(),
-            qtc: Default::default(),
-            streams: Default::default(),
-            ros2: Default::default(),
-            window: None,
-            model_reloads: Default::default(),
+            ..Stats::default()
         }
     }
 
