@@ -435,9 +435,11 @@ async fn a_flood_is_bounded_and_every_message_is_accounted_for() -> TestResult {
     let s = server.stats().await?.ros2;
     let m = s.messages;
     // Published as fast as Python can, with zenoh's default congestion control (drop, as a ROS
-    // keep-last publisher): the transport may drop a few before the server sees them.
-    assert!(m.received >= 380, "{m:?}");
-    assert_eq!(m.accepted + m.dropped, m.received, "{m:?}");
+    // keep-last publisher): the transport drops some before the server sees them, more on a
+    // starved machine (292 of 400 arrived once at load average 10); every one that arrived is
+    // accounted for.
+    assert!(m.received >= 200, "most messages arrive: {m:?}");
+    assert_eq!(m.accepted + m.dropped + m.elsewhere, m.received, "{m:?}");
     // Every accepted message was forecast, superseded by a newer one, or failed by code.
     let f = s.forecasts;
     assert_eq!(f.total() + s.forecasts_dropped, m.accepted, "{s:?}");
