@@ -14,6 +14,7 @@ from .discovery import Replicas
 from .errors import DecodeError, NeurosymError, NoReply, QueryTimeout, ZenohError
 from .messages import Forecast, Horizon, Snapshot
 from .options import ClientOptions
+from .retry import predict_plan
 
 #: The snapshot option overrides ``predict`` takes as keywords.
 OVERRIDES = ("samples", "horizon", "seed", "modes", "draws", "agents", "include_interactions")
@@ -42,6 +43,12 @@ class Core:
             raise ZenohError(f"sending the query on {selector}: {e}") from None
 
     # ---- predict ----
+
+    def plan(self, snapshot: Snapshot | dict, model: str, overrides: dict[str, Any]):
+        """The wire JSON of a predict and its retry plan (``neurosym.retry``), for either client
+        to drive."""
+        check_model(model)
+        return with_overrides(snapshot, overrides), predict_plan(self.options, self.replicas)
 
     def predict_call(self, wire: dict[str, Any], model: str, target: str | None,
                      timeout: float) -> tuple[str, Call]:

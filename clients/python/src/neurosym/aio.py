@@ -15,7 +15,7 @@ from ._core import ClientBase, Core, check_model, with_overrides
 from .client import DISCOVERY_WAIT, open_session
 from .messages import Forecast, Health, ModelList, QtcLabels, Snapshot, Stats
 from .options import ClientOptions
-from .retry import Attempt, Sleep, WaitReplica, predict_plan
+from .retry import Attempt, Sleep, WaitReplica
 from .stream import Stream
 
 
@@ -58,9 +58,7 @@ class AsyncClient(ClientBase):
     async def predict(self, snapshot: Snapshot | dict, model: str = keys.DEFAULT_MODEL,
                       **overrides: Any) -> Forecast:
         """As ``Client.predict``."""
-        check_model(model)
-        wire = with_overrides(snapshot, overrides)
-        plan = predict_plan(self._core.options, self._core.replicas)
+        wire, plan = self._core.plan(snapshot, model, overrides)
         step = next(plan)
         while True:
             outcome: object = None

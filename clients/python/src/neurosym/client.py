@@ -19,7 +19,7 @@ from .config import zenoh_config
 from .errors import ZenohError
 from .messages import Forecast, Health, ModelList, QtcLabels, Snapshot, Stats
 from .options import ClientOptions
-from .retry import Attempt, Sleep, WaitReplica, predict_plan
+from .retry import Attempt, Sleep, WaitReplica
 from .stream import Stream
 
 #: How long ``connect`` waits for the first replica by default, seconds.
@@ -70,9 +70,7 @@ class Client(ClientBase):
         ``Horizon``), ``seed``, ``modes``, ``draws``, ``agents``, ``include_interactions``.
         Raises the ``ServerError`` subclass of the server's code, ``QueryTimeout``,
         ``NoReply``, ``DecodeError`` or ``ZenohError`` once the retry policy gives up."""
-        check_model(model)
-        wire = with_overrides(snapshot, overrides)
-        plan = predict_plan(self._core.options, self._core.replicas)
+        wire, plan = self._core.plan(snapshot, model, overrides)
         step = next(plan)
         while True:
             outcome: object = None
