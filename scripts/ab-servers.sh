@@ -2,8 +2,11 @@
 # alternating rounds over server binaries on loopback, training processes paused meanwhile.
 #   ab_servers OUT_DIR ROUNDS RUNS_FUNCTION LABEL=SERVER_BIN [LABEL=SERVER_BIN ...]
 # For each round and each LABEL=SERVER_BIN: starts SERVER_BIN on tcp/127.0.0.1:7447 (its log in
-# OUT_DIR/server-LABEL.log), calls `RUNS_FUNCTION LABEL ROUND`, stops it (SIGTERM). Training
+# OUT_DIR/server-LABEL.log), calls `RUNS_FUNCTION LABEL ROUND` (the server's pid in
+# AB_SERVER_PID), stops it (SIGTERM). Training
 # processes (`neurosym-train train sgan|darnn`) are paused with SIGSTOP before and resumed after.
+# AB_SERVER_PREFIX (e.g. `taskset -c 0`) is put before each server's command line, AB_SERVER_ARGS
+# (e.g. `--workers 1`) after it.
 ab_servers() {
   local out=$1 rounds=$2 runs=$3 round spec label bin srv pids
   shift 3
@@ -13,9 +16,9 @@ ab_servers() {
   for round in $(seq 1 "$rounds"); do
     for spec in "$@"; do
       label=${spec%%=*}; bin=${spec#*=}
-      "$bin" -l tcp/127.0.0.1:7447 > "$out/server-$label.log" 2>&1 & srv=$!
+      ${AB_SERVER_PREFIX:-} "$bin" -l tcp/127.0.0.1:7447 ${AB_SERVER_ARGS:-} > "$out/server-$label.log" 2>&1 & srv=$!
       sleep 5
-      "$runs" "$label" "$round"
+      AB_SERVER_PID=$srv "$runs" "$label" "$round"
       kill -TERM $srv; wait $srv
     done
   done
