@@ -12,9 +12,10 @@ use std::path::{Path, PathBuf};
 use candle_core::{Device, Tensor};
 use neurosym_core::metrics::MetricSummary;
 use neurosym_core::qtc::QtcConfig;
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
-use crate::predictor::Architecture;
+use crate::predictor::{Architecture, ModelSpec};
 
 /// The `__metadata__` key that holds the manifest JSON.
 pub const MANIFEST_KEY: &str = "neurosym.manifest";
@@ -104,6 +105,42 @@ pub struct Manifest {
     /// by `neurosym models`; set by `neurosym-train annotate`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub purpose: Option<String>,
+}
+
+impl Manifest {
+    /// The architecture's configuration, parsed, with the window lengths `lengths` reads from it
+    /// (observed, predicted) checked against the manifest's own.
+    pub fn config_checked<C: DeserializeOwned>(
+        &self,
+        lengths: impl FnOnce(&C) -> (usize, usize),
+    ) -> Result<C, ModelFileError> {
+        let cfg: C = serde_json::from_value(self.config.clone())
+            .map_err(|e| ModelFileError::BadManifest(format!("config: {e}")))?;
+        let (obs_len, pred_len) = lengths(&cfg);
+        if (obs_len, pred_len) != (self.obs_len, self.pred_len) {
+            return Err(ModelFileError::Incompatible(format!(
+                "manifest obs/pred {}/{} disagree with config {obs_len}/{pred_len}",
+                self.obs_len, self.pred_len
+            )));
+        }
+        Ok(cfg)
+    }
+
+    /// The spec of the model this manifest describes, served as `name` up to the horizon it was
+    /// trained for.
+    pub fn spec(&self, name: &str, qtc: Option<QtcConfig>, uses_static_objects: bool) -> ModelSpec {
+        ModelSpec {
+            name: name.to_string(),
+            version: self.version.clone(),
+            architecture: self.architecture,
+            obs_len: self.obs_len,
+            pred_len: self.pred_len,
+            max_horizon: self.pred_len,
+            time_step: self.time_step,
+            qtc,
+            uses_static_objects,
+        }
+    }
 }
 
 /// Why a model file was refused.

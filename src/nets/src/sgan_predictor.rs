@@ -66,8 +66,7 @@ impl SganPredictor {
         manifest: &Manifest,
         tensors: HashMap<String, Tensor>,
     ) -> std::result::Result<Self, ModelFileError> {
-        let cfg: SganConfig = serde_json::from_value(manifest.config.clone())
-            .map_err(|e| ModelFileError::BadManifest(format!("config: {e}")))?;
+        let cfg: SganConfig = manifest.config_checked(|c: &SganConfig| (c.obs_len, c.pred_len))?;
         let expected_pooling = match manifest.architecture {
             Architecture::Sgan => None,
             Architecture::NeurosymSgan | Architecture::NeurosymSganConst => Some(Pooling::NeuroSym),
@@ -89,23 +88,7 @@ impl SganPredictor {
                 "architecture sgan with NeuroSyM pooling".into(),
             ));
         }
-        if cfg.obs_len != manifest.obs_len || cfg.pred_len != manifest.pred_len {
-            return Err(ModelFileError::Incompatible(format!(
-                "manifest obs/pred {}/{} disagree with config {}/{}",
-                manifest.obs_len, manifest.pred_len, cfg.obs_len, cfg.pred_len
-            )));
-        }
-        let spec = ModelSpec {
-            name: name.to_string(),
-            version: manifest.version.clone(),
-            architecture: manifest.architecture,
-            obs_len: cfg.obs_len,
-            pred_len: cfg.pred_len,
-            max_horizon: cfg.pred_len,
-            time_step: manifest.time_step,
-            qtc: manifest.qtc.map(|q| q.config),
-            uses_static_objects: false,
-        };
+        let spec = manifest.spec(name, manifest.qtc.map(|q| q.config), false);
         Self::from_tensors(spec, &cfg, manifest.qtc.as_ref(), tensors)
     }
 

@@ -72,8 +72,8 @@ impl DarnnPredictor {
         manifest: &Manifest,
         tensors: HashMap<String, Tensor>,
     ) -> std::result::Result<Self, ModelFileError> {
-        let cfg: DarnnConfig = serde_json::from_value(manifest.config.clone())
-            .map_err(|e| ModelFileError::BadManifest(format!("config: {e}")))?;
+        let cfg: DarnnConfig =
+            manifest.config_checked(|c: &DarnnConfig| (c.obs_len, c.pred_len))?;
         let wants_alpha = match manifest.architecture {
             Architecture::Darnn => false,
             Architecture::NeurosymDarnn => true,
@@ -94,24 +94,8 @@ impl DarnnPredictor {
                 "neurosym-darnn without QTC settings".into(),
             ));
         }
-        if cfg.obs_len != manifest.obs_len || cfg.pred_len != manifest.pred_len {
-            return Err(ModelFileError::Incompatible(format!(
-                "manifest obs/pred {}/{} disagree with config {}/{}",
-                manifest.obs_len, manifest.pred_len, cfg.obs_len, cfg.pred_len
-            )));
-        }
         let qtc = manifest.qtc.map(|q| q.config);
-        let spec = ModelSpec {
-            name: name.to_string(),
-            version: manifest.version.clone(),
-            architecture: manifest.architecture,
-            obs_len: cfg.obs_len,
-            pred_len: cfg.pred_len,
-            max_horizon: cfg.pred_len,
-            time_step: manifest.time_step,
-            qtc: if wants_alpha { qtc } else { None },
-            uses_static_objects: true,
-        };
+        let spec = manifest.spec(name, if wants_alpha { qtc } else { None }, true);
         Self::from_tensors(spec, &cfg, &qtc.unwrap_or_default(), tensors)
     }
 
