@@ -21,7 +21,7 @@ use serde::de::DeserializeOwned;
 use crate::batch::Loader;
 use crate::checkpoint::{CheckpointMeta, read_checkpoint, write_checkpoint};
 use crate::progress::{WallClock, due, progress_bar};
-use crate::run_args::RunArgs;
+use crate::run_args::{FinalEval, RunArgs};
 use crate::run_files::RunFiles;
 
 /// A model family the loop can train: one step, validation, the state a checkpoint holds, and the
@@ -67,14 +67,26 @@ pub trait Trainable {
         &mut self,
         run: &FinishedRun<'_, Self::Record>,
     ) -> Result<(Manifest, HashMap<String, Tensor>)>;
-    /// The final evaluation (`--final-eval`) of the model file `bytes` (as written, read back):
-    /// fills `manifest.metrics` and logs each split to `log`.
+    /// The final evaluation of split `split` (`val` or `test`) of the model file `bytes` (as
+    /// written, read back, through the loader the server and `eval` use); `None` when the run
+    /// has no windows of that split.
     fn evaluate_final(
         &self,
         bytes: &[u8],
-        manifest: &mut Manifest,
-        log: &mut dyn Write,
-    ) -> Result<()>;
+        manifest: &Manifest,
+        split: &str,
+    ) -> Result<Option<FinalSplit>>;
+}
+
+/// One split's final evaluation.
+pub struct FinalSplit {
+    /// Its metrics as the JSON of `train.log`'s `final <split>:` line.
+    pub line: String,
+    /// The manifest's summary of them.
+    pub summary: MetricSummary,
+    /// Whether the line also goes into the manifest's recipe, as `final_<split>` (where the
+    /// summary drops numbers the family reports).
+    pub in_recipe: bool,
 }
 
 /// What the loop knows when the run is done, for the manifest.
@@ -151,7 +163,7 @@ pub fn train<T: Trainable>(mut t: T, rng: Rng, args: &RunArgs) -> Result<TrainOu
         created_at: unix_now(),
         history: &meta.history,
     };
-    write_final_model(&mut t, &finished, &mut run, &args.out)
+    write_final_model(&mut t, &finished, &mut run, &args.out, args.final_eval)
 }
 
 /// The checkpoint metadata of a trainable.
@@ -187,17 +199,31 @@ fn start_or_resume<T: Trainable>(
     Ok((meta, rng))
 }
 
-/// Writes the model file: manifest and tensors from the trainable, final metrics measured on the
-/// file's own bytes (through the loader the server and `eval` use).
+/// Writes the model file: manifest and tensors from the trainable, the final metrics of the splits
+/// `final_eval` names measured on the file's own bytes, each logged.
 fn write_final_model<T: Trainable>(
     t: &mut T,
     finished: &FinishedRun<'_, T::Record>,
     run: &mut RunFiles,
     out: &Path,
+    final_eval: FinalEval,
 ) -> Result<TrainOutcome> {
     let (mut manifest, tensors) = t.model_file(finished)?;
     let bytes = run.probe_model_file(&manifest, &tensors)?;
-    t.evaluate_final(&bytes, &mut manifest, &mut run.log)?;
+    for split in ["val", "test"] {
+        if !final_eval.includes(split) {
+            continue;
+        }
+        let Some(done) = t.evaluate_final(&bytes, &manifest, split)? else {
+            continue;
+        };
+        writeln!(run.log, "final {split}: {}", done.line)?;
+        if let Some(tr) = manifest.training.as_mut().filter(|_| done.in_recipe) {
+            tr.recipe
+                .insert(format!("final_{split}"), serde_json::from_str(&done.line)?);
+        }
+        manifest.metrics.insert(split.to_string(), done.summary);
+    }
     write_model_file(out, &manifest, &tensors)?;
     writeln!(run.log, "wrote {}", out.display())?;
     Ok(TrainOutcome {

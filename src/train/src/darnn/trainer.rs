@@ -8,7 +8,6 @@
 //! family's), or with `--patience` the state of the best validation RMSE (early stopping).
 
 use std::collections::{BTreeMap, HashMap};
-use std::io::Write;
 
 use anyhow::{Context, Result, ensure};
 use candle_core::{DType, Device, Tensor};
@@ -33,7 +32,7 @@ use super::args::{DarnnArgs, DarnnLoss, DarnnPrior, DarnnTargets, SelectOn};
 use super::{CafeData, DarnnMetrics, JRDB_CAFE, cafe_objects, load_cafe, metrics};
 use crate::batch::Loader;
 use crate::checkpoint::{named_vars, restore_vars, tensors_with_prefix};
-use crate::learner::{FinishedRun, Trainable, source_revision};
+use crate::learner::{FinalSplit, FinishedRun, Trainable, source_revision};
 
 /// Added under the square root of the ADE loss (network units²), so its gradient stays finite.
 const ADE_EPS: f64 = 1e-6;
@@ -491,32 +490,32 @@ impl Trainable for DarnnTrainer {
     }
 
     /// Through the model file: loaded back (with the warm-up check) and evaluated by the loaded
-    /// predictor's network; each split's metrics also go into the recipe as `final_<split>`.
+    /// predictor's network; the split's metrics also go into the recipe as `final_<split>`.
     fn evaluate_final(
         &self,
         bytes: &[u8],
-        manifest: &mut Manifest,
-        log: &mut dyn Write,
-    ) -> Result<()> {
+        manifest: &Manifest,
+        split: &str,
+    ) -> Result<Option<FinalSplit>> {
+        let splits = &self.data.splits;
+        let windows = if split == "val" {
+            &splits.val
+        } else {
+            &splits.test
+        };
+        if windows.is_empty() {
+            return Ok(None);
+        }
         predictor_from_bytes(&manifest.name, bytes)?;
         let file = parse_model_file(bytes)?;
         let loaded = DarnnPredictor::from_manifest(&manifest.name, &file.manifest, file.tensors)?;
         let h = self.cfg.pred_len;
-        for (split, windows) in [
-            ("val", &self.data.splits.val),
-            ("test", &self.data.splits.test),
-        ] {
-            if self.args.run.final_eval.includes(split) && !windows.is_empty() {
-                let refs: Vec<&ClusterWindow> = windows.iter().collect();
-                let m = metrics(&loaded.predict_windows(&refs, h)?, &refs, h)?;
-                writeln!(log, "final {split}: {}", serde_json::to_string(&m)?)?;
-                if let Some(tr) = manifest.training.as_mut() {
-                    tr.recipe
-                        .insert(format!("final_{split}"), serde_json::to_value(m)?);
-                }
-                manifest.metrics.insert(split.to_string(), summary(&m));
-            }
-        }
-        Ok(())
+        let refs: Vec<&ClusterWindow> = windows.iter().collect();
+        let m = metrics(&loaded.predict_windows(&refs, h)?, &refs, h)?;
+        Ok(Some(FinalSplit {
+            line: serde_json::to_string(&m)?,
+            summary: summary(&m),
+            in_recipe: true,
+        }))
     }
 }

@@ -4,7 +4,6 @@
 //! model file holds the generator's last state.
 
 use std::collections::{BTreeMap, HashMap};
-use std::io::Write;
 
 use anyhow::{Result, ensure};
 use candle_core::{Device, Tensor};
@@ -32,7 +31,7 @@ use super::validation::{ValRecord, validate_one_sample};
 use crate::augment::Transform;
 use crate::batch::{Batch, Loader, Sample, collate};
 use crate::evaluate::evaluate_windows;
-use crate::learner::{FinishedRun, Trainable, source_revision};
+use crate::learner::{FinalSplit, FinishedRun, Trainable, source_revision};
 
 /// The losses of one iteration.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -438,33 +437,32 @@ impl Trainable for SganTrainer {
     fn evaluate_final(
         &self,
         bytes: &[u8],
-        manifest: &mut Manifest,
-        log: &mut dyn Write,
-    ) -> Result<()> {
-        let predictor = predictor_from_bytes(&manifest.name, bytes)?;
-        let wcfg = WindowConfig::sgan(self.args.pred_len);
-        let test_stream = self
-            .args
-            .dataset
-            .parse::<EthUcyScene>()
-            .map(|scene| scene as u64)
-            .unwrap_or(0);
-        let (val, test) = (&self.data.val_windows, &self.data.test_windows);
-        for (split, windows, stream) in [("val", val, 0), ("test", test, test_stream)] {
-            if self.args.run.final_eval.includes(split) && !windows.is_empty() {
-                let s = evaluate_windows(
-                    predictor.as_ref(),
-                    windows,
-                    &wcfg,
-                    self.args.eval_samples,
-                    Protocol::Scene,
-                    self.args.run.seed,
-                    stream,
-                )?;
-                writeln!(log, "final {split}: {}", serde_json::to_string(&s)?)?;
-                manifest.metrics.insert(split.to_string(), s);
-            }
+        manifest: &Manifest,
+        split: &str,
+    ) -> Result<Option<FinalSplit>> {
+        let (windows, stream) = if split == "val" {
+            (&self.data.val_windows, 0)
+        } else {
+            let scene = self.args.dataset.parse::<EthUcyScene>();
+            (&self.data.test_windows, scene.map_or(0, |s| s as u64))
+        };
+        if windows.is_empty() {
+            return Ok(None);
         }
-        Ok(())
+        let predictor = predictor_from_bytes(&manifest.name, bytes)?;
+        let s = evaluate_windows(
+            predictor.as_ref(),
+            windows,
+            &WindowConfig::sgan(self.args.pred_len),
+            self.args.eval_samples,
+            Protocol::Scene,
+            self.args.run.seed,
+            stream,
+        )?;
+        Ok(Some(FinalSplit {
+            line: serde_json::to_string(&s)?,
+            summary: s,
+            in_recipe: false,
+        }))
     }
 }
