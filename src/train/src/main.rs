@@ -26,10 +26,9 @@ enum Command {
     Plot(plot::PlotArgs),
     /// Draw what a ROS 2 robot received (MarkerArray paths, tracks) from `rmw_node.py run` output (PNG).
     PlotRos2(neurosym_train::plot_ros2::PlotRos2Args),
-    /// Draw validation ADE and FDE against iterations for runs, from their model files (PNG).
+    /// Draw validation ADE and FDE against iterations for runs of any family, from their model
+    /// files, with an optional reference line (PNG).
     Curves(curves::CurvesArgs),
-    /// Draw DA-RNN validation curves from training logs (PNG).
-    PlotCurves(neurosym_train::darnn::curves::CurvesArgs),
     /// Draw café test windows with DA-RNN forecasts, CV and the ground truth (PNG).
     PlotCafe(neurosym_train::darnn::cafe_plot::CafePlotArgs),
     /// Choose the CV-S spread on the leave-one-out train splits (grid search per protocol and horizon).
@@ -59,7 +58,6 @@ fn main() -> ExitCode {
         Command::Plot(args) => plot::run(&args),
         Command::Curves(args) => curves::run(&args),
         Command::PlotRos2(args) => neurosym_train::plot_ros2::run(&args),
-        Command::PlotCurves(args) => neurosym_train::darnn::curves::run(&args),
         Command::PlotCafe(args) => neurosym_train::darnn::cafe_plot::run(&args),
         Command::TuneCv(args) => neurosym_train::tune_cv::run(&args),
         Command::TuneNoise(args) => neurosym_train::tune_noise::run(&args),

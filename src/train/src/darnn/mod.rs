@@ -9,12 +9,11 @@
 //! - [`trainer`]: [`DarnnTrainer`], the family as a [`crate::learner::Trainable`] (checkpoints
 //!   that resume bit for bit come with the loop).
 //! - [`eval`]: the `eval` report for DA-RNN model files and `cv` on the same windows.
-//! - [`curves`], [`cafe_plot`]: `plot-curves` (validation curves of training logs) and `plot-cafe`
-//!   (café test windows with the forecasts, CV and the ground truth), PNG.
+//! - [`cafe_plot`]: `plot-cafe` (café test windows with the forecasts, CV and the ground truth),
+//!   PNG; the validation curves of DA-RNN runs are `neurosym-train curves`'s, as for every family.
 
 pub mod args;
 pub mod cafe_plot;
-pub mod curves;
 pub mod eval;
 pub mod trainer;
 
