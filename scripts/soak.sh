@@ -69,7 +69,8 @@
 # $CARGO_TARGET_DIR/release), jq, python3 (+ eclipse-zenoh for the router's admin space).
 set -euo pipefail
 # The whole script is one compound command ({ ...; exit; }), which bash reads in full before it
-# runs any of it: editing this file cannot disturb a soak in progress.
+# runs any of it: editing this file cannot disturb a soak in progress. That is also why it is
+# one file of over 500 lines (the header above is the soak's specification) rather than a few.
 {
 
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"

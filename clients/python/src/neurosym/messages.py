@@ -3,7 +3,9 @@
 Do not edit: run ``python3 clients/python/tools/gen_messages.py`` after the schemas change
 (``tests/test_schema.py`` fails while this module and the schemas differ). Every message has
 ``to_json()`` (a dict ready for ``json.dumps``) and ``from_json(dict)``; numeric arrays decode
-to ``numpy`` arrays (for example ``AgentForecast.samples``: K × horizon × 2).
+to ``numpy`` arrays (for example ``AgentForecast.samples``: K × horizon × 2). The module is
+long (one dataclass per message of every schema) and repetitive by design: it is generated, and
+never edited by hand.
 """
 
 # fmt: off
