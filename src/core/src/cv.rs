@@ -72,31 +72,10 @@ impl ConstantVelocity {
         k: usize,
         rng: &mut Rng,
     ) -> Vec<Point> {
-        let mut out = vec![[0.0; 2]; k * pred_len * p];
-        self.predict_into(obs, obs_len, p, pred_len, k, rng, &mut out);
-        out
-    }
-
-    /// As [`ConstantVelocity::predict`], writing into `out` (`k * pred_len * p` points).
-    #[allow(clippy::too_many_arguments)]
-    pub fn predict_into(
-        &self,
-        obs: &[Point],
-        obs_len: usize,
-        p: usize,
-        pred_len: usize,
-        k: usize,
-        rng: &mut Rng,
-        out: &mut [Point],
-    ) {
         assert_eq!(obs.len(), obs_len * p, "obs must be obs_len * p points");
-        assert_eq!(
-            out.len(),
-            k * pred_len * p,
-            "out must be k * pred_len * p points"
-        );
+        let mut out = vec![[0.0; 2]; k * pred_len * p];
         if obs_len == 0 {
-            return;
+            return out;
         }
         let sigma = self.angle_std_deg.to_radians();
         let speed_std = self.speed_std;
@@ -126,6 +105,7 @@ impl ConstantVelocity {
                 }
             }
         }
+        out
     }
 }
 

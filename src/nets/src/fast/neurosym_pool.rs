@@ -114,32 +114,50 @@ pub(super) fn pool_scene(
     let sums = buf(sums, p * hid);
     agent_sums(nw, t_len, pos, p, sums);
     let terms = AgentTerms { hw, sums, pos };
+    let inputs = EgoInputs {
+        nw,
+        t_len,
+        scene,
+        terms: &terms,
+    };
     match helper {
         Some(helper) if record.is_none() && p >= WIDE_EGOS => {
             let mid = p / 2;
             let (first, second) = out.split_at_mut(mid * bott);
-            let (terms, theirs) = (&terms, &mut helper.ego);
+            let (inputs, theirs) = (&inputs, &mut helper.ego);
             std::thread::scope(|sc| {
-                sc.spawn(|| egos(nw, t_len, scene, terms, mid..p, theirs, second, None));
-                egos(nw, t_len, scene, terms, 0..mid, ego, first, None);
+                sc.spawn(|| egos(inputs, mid..p, theirs, second, None));
+                egos(inputs, 0..mid, ego, first, None);
             });
         }
-        _ => egos(nw, t_len, scene, &terms, 0..p, ego, out, record),
+        _ => egos(&inputs, 0..p, ego, out, record),
     }
 }
 
-/// Pooled rows of the egos `range` into `out` `(range.len(), bottleneck)`.
-#[allow(clippy::too_many_arguments)] // one thread's share of `pool_scene`
-fn egos(
-    nw: &NeuroSymWeights,
+/// What every ego's pooled row reads: the weights, the window length, the scene and its
+/// per-agent terms.
+struct EgoInputs<'a> {
+    nw: &'a NeuroSymWeights,
     t_len: usize,
-    scene: &PoolScene<'_>,
-    terms: &AgentTerms<'_>,
+    scene: &'a PoolScene<'a>,
+    terms: &'a AgentTerms<'a>,
+}
+
+/// Pooled rows of the egos `range` into `out` `(range.len(), bottleneck)` (one thread's share of
+/// [`pool_scene`]).
+fn egos(
+    inputs: &EgoInputs<'_>,
     range: std::ops::Range<usize>,
     s: &mut EgoScratch,
     out: &mut [f32],
     mut record: Option<&mut PoolRecord>,
 ) {
+    let EgoInputs {
+        nw,
+        t_len,
+        scene,
+        terms,
+    } = *inputs;
     let p = scene.p;
     let (hid, bott) = (nw.b1.len(), nw.b2.len());
     let AgentTerms { hw, sums, pos } = *terms;
