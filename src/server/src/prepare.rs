@@ -456,20 +456,12 @@ pub fn prepare(
 
 #[cfg(test)]
 mod tests {
-    use std::sync::Arc;
-
-    use neurosym_nets::predictor::CvPredictor;
     use neurosym_proto::{AgentTrack, StampedPoint as WirePoint};
 
     use super::*;
 
     fn cv() -> ServedModel {
-        ServedModel::new(
-            Arc::new(CvPredictor::new(0.4, 8, 12)),
-            None,
-            serde_json::Value::Null,
-        )
-        .expect("default QTC settings are valid")
+        crate::registry::plain_cv_for_tests()
     }
 
     fn agent(id: &str, times: &[f64]) -> AgentTrack {

@@ -191,6 +191,18 @@ fn purpose(name: &str, manifest: &serde_json::Value) -> Option<String> {
         .or_else(|| manifest.get("purpose")?.as_str().map(str::to_string))
 }
 
+/// Plain constant velocity (0.4 s, 8 observed, 12 predicted) as a served model, for the tests
+/// of the modules that prepare and label requests.
+#[cfg(test)]
+pub(crate) fn plain_cv_for_tests() -> ServedModel {
+    ServedModel::new(
+        Arc::new(CvPredictor::new(0.4, 8, 12)),
+        None,
+        serde_json::Value::Null,
+    )
+    .expect("default QTC settings are valid")
+}
+
 /// The served models. See the module docs.
 #[derive(Debug)]
 pub struct ModelRegistry {

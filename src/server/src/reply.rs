@@ -113,35 +113,16 @@ impl Responder {
     }
 
     /// Replies with `forecast`, filling in `timings.total_us`; `queue_us` is recorded in stats.
-    fn send_forecast(mut self, mut forecast: Forecast) {
-        let Some(query) = self.query.take() else {
-            return;
-        };
-        let total_us = micros(self.arrived.elapsed());
-        forecast.timings.total_us = total_us;
-        match self.codec.encode(&forecast) {
-            Ok(bytes) => {
-                let key = query.key_expr().clone();
-                if let Err(e) = query
-                    .reply(key, bytes)
-                    .encoding(self.codec.encoding())
-                    .wait()
-                {
-                    warn!(cause = %e, request_id = %forecast.request_id, "sending a forecast failed");
-                }
-                self.stats.record_outcome(&self.model, None);
-                self.stats
-                    .record_request(&self.model, total_us, forecast.timings.queue_us);
-            }
-            Err(e) => {
-                self.query = Some(query);
-                self.send_error(&ServeError::Encode(e));
-            }
-        }
+    fn send_forecast(self, mut forecast: Forecast) {
+        let (request_id, queue_us) = (forecast.request_id.clone(), forecast.timings.queue_us);
+        self.send_body(&request_id, queue_us, move |total_us| {
+            forecast.timings.total_us = total_us;
+            forecast
+        });
     }
 
-    /// Replies with a body that is not a forecast (the QTC labels), built by `body` from the
-    /// microseconds since arrival; counted `ok` with its latency and `queue_us`.
+    /// Replies with `body(microseconds since arrival)` (a forecast, the QTC labels), counted `ok`
+    /// with its latency and `queue_us`.
     pub fn send_body<T: Serialize>(
         mut self,
         request_id: &str,

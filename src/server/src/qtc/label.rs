@@ -137,20 +137,12 @@ pub fn label(
 
 #[cfg(test)]
 mod tests {
-    use std::sync::Arc;
-
-    use neurosym_nets::predictor::CvPredictor;
     use neurosym_proto::{AgentTrack, StampedPoint};
 
     use super::*;
 
     fn cv() -> ServedModel {
-        ServedModel::new(
-            Arc::new(CvPredictor::new(0.4, 8, 12)),
-            None,
-            serde_json::Value::Null,
-        )
-        .expect("default QTC settings are valid")
+        crate::registry::plain_cv_for_tests()
     }
 
     /// k walks +x towards l, which stands; 3 points on the 0.4 s grid ending at 0.8.
