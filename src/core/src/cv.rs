@@ -72,41 +72,62 @@ impl ConstantVelocity {
         k: usize,
         rng: &mut Rng,
     ) -> Vec<Point> {
-        assert_eq!(obs.len(), obs_len * p, "obs must be obs_len * p points");
-        let mut out = vec![[0.0; 2]; k * pred_len * p];
-        if obs_len == 0 {
-            return out;
-        }
         let sigma = self.angle_std_deg.to_radians();
         let speed_std = self.speed_std;
-        for s in 0..k {
-            for a in 0..p {
-                let last = obs[(obs_len - 1) * p + a];
-                let v = if obs_len >= 2 {
-                    let prev = obs[(obs_len - 2) * p + a];
-                    [last[0] - prev[0], last[1] - prev[1]]
-                } else {
-                    [0.0, 0.0]
-                };
-                let v = if k > 1 {
-                    let (sin, cos) = (rng.normal() * sigma).sin_cos();
-                    let f = if speed_std > 0.0 {
-                        (1.0 + speed_std * rng.normal()).max(0.0)
-                    } else {
-                        1.0
-                    };
-                    [f * (v[0] * cos - v[1] * sin), f * (v[0] * sin + v[1] * cos)]
-                } else {
-                    v
-                };
-                for t in 0..pred_len {
-                    let f = (t + 1) as f64;
-                    out[(s * pred_len + t) * p + a] = [last[0] + f * v[0], last[1] + f * v[1]];
-                }
+        linear_futures(obs, obs_len, p, pred_len, k, |_, track| {
+            let n = track.len();
+            let v = if n >= 2 {
+                let (last, prev) = (track[n - 1], track[n - 2]);
+                [last[0] - prev[0], last[1] - prev[1]]
+            } else {
+                [0.0, 0.0]
+            };
+            if k == 1 {
+                return v;
+            }
+            let (sin, cos) = (rng.normal() * sigma).sin_cos();
+            let f = if speed_std > 0.0 {
+                (1.0 + speed_std * rng.normal()).max(0.0)
+            } else {
+                1.0
+            };
+            [f * (v[0] * cos - v[1] * sin), f * (v[0] * sin + v[1] * cos)]
+        })
+    }
+}
+
+/// `k` straight-line futures of `pred_len` steps for `p` agents from `obs_len` observed frames
+/// (`obs` time-major, `t * p + agent`): each agent moves from its last observed position by
+/// `step(sample, track)` per step, `track` its observed positions; `step` is called sample-major,
+/// then agent (the order of the callers' random draws). Layout as [`ConstantVelocity::predict`];
+/// all zeros without an observed frame.
+pub(crate) fn linear_futures(
+    obs: &[Point],
+    obs_len: usize,
+    p: usize,
+    pred_len: usize,
+    k: usize,
+    mut step: impl FnMut(usize, &[Point]) -> Point,
+) -> Vec<Point> {
+    assert_eq!(obs.len(), obs_len * p, "obs must be obs_len * p points");
+    let mut out = vec![[0.0; 2]; k * pred_len * p];
+    if obs_len == 0 {
+        return out;
+    }
+    let tracks: Vec<Vec<Point>> = (0..p)
+        .map(|a| (0..obs_len).map(|t| obs[t * p + a]).collect())
+        .collect();
+    for s in 0..k {
+        for (a, track) in tracks.iter().enumerate() {
+            let last = track[obs_len - 1];
+            let v = step(s, track);
+            for t in 0..pred_len {
+                let f = (t + 1) as f64;
+                out[(s * pred_len + t) * p + a] = [last[0] + f * v[0], last[1] + f * v[1]];
             }
         }
-        out
     }
+    out
 }
 
 /// Tuned (angle σ degrees, speed σ) for the scene protocol at pred 12.

@@ -13,6 +13,7 @@
 //!
 //! Output layout as [`crate::cv::ConstantVelocity::predict`]: `(sample * pred_len + t) * p + agent`.
 
+use crate::cv::linear_futures;
 use crate::rng::Rng;
 use crate::track::Point;
 
@@ -51,23 +52,9 @@ impl Fan {
         k: usize,
         rng: &mut Rng,
     ) -> Vec<Point> {
-        assert_eq!(obs.len(), obs_len * p, "obs must be obs_len * p points");
-        let mut out = vec![[0.0; 2]; k * pred_len * p];
-        if obs_len == 0 {
-            return out;
-        }
-        for s in 0..k {
-            for a in 0..p {
-                let track: Vec<Point> = (0..obs_len).map(|t| obs[t * p + a]).collect();
-                let last = track[obs_len - 1];
-                let v = self.step(&track, s, k, rng);
-                for t in 0..pred_len {
-                    let f = (t + 1) as f64;
-                    out[(s * pred_len + t) * p + a] = [last[0] + f * v[0], last[1] + f * v[1]];
-                }
-            }
-        }
-        out
+        linear_futures(obs, obs_len, p, pred_len, k, |s, track| {
+            self.step(track, s, k, rng)
+        })
     }
 
     /// The displacement per step in sample `s` of `k` of an agent observed at `track`.
