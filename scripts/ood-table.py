@@ -44,6 +44,10 @@ for s in range(3):
 for s in range(3):
     rows.append((f"shipped recipe (λ = 2, café ×4, 4,000 iterations), seed {s}",
                  f"runs/ood/{{scene}}_{{pred}}_l2_nogate_c4_4000_s{s}.safetensors", 20, []))
+# The budget chosen on val in session 14 (8,000 iterations), for the next default.
+for s in range(3):
+    rows.append((f"λ = 2, café ×4, 8,000 iterations, seed {s}",
+                 f"runs/ood/{{scene}}_{{pred}}_l2_nogate_c4_8000_s{s}.safetensors", 20, []))
 
 done = {}
 if a.append or a.table_only:
