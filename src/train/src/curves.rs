@@ -304,6 +304,24 @@ const HEADROOM: f64 = 0.35;
 mod tests {
     use super::*;
 
+    /// The best-of-K plot of `curves` with `reference`.
+    fn plot<'a>(curves: &'a [Curve], reference: Option<&'a Reference>) -> Plot<'a> {
+        Plot {
+            curves,
+            reference,
+            metric: CurveMetric::BestOfK,
+        }
+    }
+
+    /// A reference named CV.
+    fn cv(ade: f64, fde: f64) -> Reference {
+        Reference {
+            label: "CV".into(),
+            ade,
+            fde,
+        }
+    }
+
     fn curve(name: &str, points: &[(u64, f64, f64)]) -> Curve {
         Curve {
             name: name.into(),
@@ -323,11 +341,7 @@ mod tests {
         let a = curve("a", &[(100, 0.5, 1.0), (200, 0.4, 0.9)]);
         let b = curve("b", &[(100, 0.6, 1.2), (300, 0.45, 0.8)]);
         let runs = [a, b];
-        let plot = Plot {
-            curves: &runs,
-            reference: None,
-            metric: CurveMetric::BestOfK,
-        };
+        let plot = plot(&runs, None);
         let (x, (lo, hi)) = plot.ranges(Axis::Ade);
         assert_eq!(x, 300.0);
         assert!(
@@ -344,16 +358,8 @@ mod tests {
     #[test]
     fn the_reference_is_within_the_range_and_parsed_as_two_numbers() {
         let runs = [curve("a", &[(100, 0.5, 1.0), (200, 0.4, 0.9)])];
-        let reference = Reference {
-            label: "CV".into(),
-            ade: 0.2,
-            fde: 1.5,
-        };
-        let plot = Plot {
-            curves: &runs,
-            reference: Some(&reference),
-            metric: CurveMetric::BestOfK,
-        };
+        let reference = cv(0.2, 1.5);
+        let plot = plot(&runs, Some(&reference));
         let (_, (lo, _)) = plot.ranges(Axis::Ade);
         let (_, (_, hi)) = plot.ranges(Axis::Fde);
         assert!(lo < 0.2 && hi > 1.5, "{lo} {hi}");
@@ -379,11 +385,7 @@ mod tests {
         {
             let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
             let runs = two_runs();
-            let plot = Plot {
-                curves: &runs[..1],
-                reference: None,
-                metric: CurveMetric::BestOfK,
-            };
+            let plot = plot(&runs[..1], None);
             plot.draw_into(&root)?;
             root.present()?;
         }
@@ -402,11 +404,7 @@ mod tests {
             let mut rgb = vec![0u8; (w * h * 3) as usize];
             {
                 let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
-                let plot = Plot {
-                    curves: &runs,
-                    reference,
-                    metric: CurveMetric::BestOfK,
-                };
+                let plot = plot(&runs, reference);
                 plot.draw_into(&root)?;
                 root.present()?;
             }
@@ -418,11 +416,7 @@ mod tests {
             };
             Ok((40..h - 50).filter(|&y| row_black(y) > 150).count())
         };
-        let reference = Reference {
-            label: "CV".into(),
-            ade: 0.42,
-            fde: 0.85,
-        };
+        let reference = cv(0.42, 0.85);
         assert_eq!(black_rows(None)?, 0, "a black line without a reference");
         assert!(
             black_rows(Some(&reference))? >= 1,
@@ -437,16 +431,8 @@ mod tests {
         let dir = tempfile::tempdir()?;
         let out = dir.path().join("c.png");
         let runs = two_runs();
-        let reference = Reference {
-            label: "CV".into(),
-            ade: 0.3,
-            fde: 0.7,
-        };
-        let plot = Plot {
-            curves: &runs,
-            reference: Some(&reference),
-            metric: CurveMetric::BestOfK,
-        };
+        let reference = cv(0.3, 0.7);
+        let plot = plot(&runs, Some(&reference));
         plot.draw((640, 320), &out)?;
         let bytes = std::fs::read(&out)?;
         assert_eq!(&bytes[1..4], b"PNG");
