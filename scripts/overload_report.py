@@ -43,7 +43,8 @@ def main(out):
     print("| server | round | saturation, forecasts/s | 2× overload, forecasts/s "
           "| `overloaded` replies | goodput / saturation "
           "| CPU s at saturation, server / load tester | CPU s at 2×, server / load tester "
-          "| server µs per forecast | server µs per rejection | goodput per server CPU s, 2× / saturation |")
+          "| server µs per forecast | server µs per rejection "
+          "| goodput per server CPU s, 2× / saturation |")
     print("|---|---:|---:|---:|---:|---:|---|---|---:|---:|---:|")
     for label, rnd in runs:
         print(row(out, label, rnd))
