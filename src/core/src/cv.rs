@@ -114,11 +114,12 @@ pub(crate) fn linear_futures(
     if obs_len == 0 {
         return out;
     }
-    let tracks: Vec<Vec<Point>> = (0..p)
-        .map(|a| (0..obs_len).map(|t| obs[t * p + a]).collect())
+    // Agent-major in one buffer: each agent's track is a slice, one allocation per call.
+    let tracks: Vec<Point> = (0..p)
+        .flat_map(|a| (0..obs_len).map(move |t| obs[t * p + a]))
         .collect();
     for s in 0..k {
-        for (a, track) in tracks.iter().enumerate() {
+        for (a, track) in tracks.chunks_exact(obs_len).enumerate() {
             let last = track[obs_len - 1];
             let v = step(s, track);
             for t in 0..pred_len {
