@@ -35,7 +35,7 @@ pub struct CurvesArgs {
     /// A reference drawn as a black horizontal line in each panel: its val ADE and FDE in
     /// metres, `ADE,FDE` (e.g. constant velocity's on the same split).
     #[arg(long, value_parser = parse_reference, value_name = "ADE,FDE")]
-    pub reference: Option<Reference>,
+    pub reference: Option<(f64, f64)>,
     /// The reference's name in the legends.
     #[arg(long, default_value = "reference", requires = "reference")]
     pub reference_label: String,
@@ -69,18 +69,14 @@ pub struct Reference {
     pub fde: f64,
 }
 
-/// Parses `ADE,FDE` (the label is set from `--reference-label`).
-fn parse_reference(s: &str) -> Result<Reference, String> {
+/// Parses `ADE,FDE`.
+fn parse_reference(s: &str) -> Result<(f64, f64), String> {
     let values: Vec<f64> = s
         .split(',')
         .map(|v| v.trim().parse::<f64>().map_err(|e| format!("{v:?}: {e}")))
         .collect::<Result<_, _>>()?;
     match values[..] {
-        [ade, fde] if ade.is_finite() && fde.is_finite() => Ok(Reference {
-            label: String::new(),
-            ade,
-            fde,
-        }),
+        [ade, fde] if ade.is_finite() && fde.is_finite() => Ok((ade, fde)),
         _ => Err(format!("expected two finite numbers ADE,FDE, got {s:?}")),
     }
 }
@@ -140,9 +136,10 @@ pub fn run(args: &CurvesArgs) -> Result<()> {
         .iter()
         .map(|path| load_curve(path, args.metric))
         .collect::<Result<Vec<_>>>()?;
-    let reference = args.reference.clone().map(|r| Reference {
+    let reference = args.reference.map(|(ade, fde)| Reference {
         label: args.reference_label.clone(),
-        ..r
+        ade,
+        fde,
     });
     plot_text::register()?;
     let plot = Plot {
@@ -363,8 +360,7 @@ mod tests {
         let (_, (lo, _)) = plot.ranges(Axis::Ade);
         let (_, (_, hi)) = plot.ranges(Axis::Fde);
         assert!(lo < 0.2 && hi > 1.5, "{lo} {hi}");
-        let parsed = parse_reference("0.198, 0.317").expect("two numbers");
-        assert_eq!((parsed.ade, parsed.fde), (0.198, 0.317));
+        assert_eq!(parse_reference("0.198, 0.317"), Ok((0.198, 0.317)));
         for bad in ["0.2", "0.2,0.3,0.4", "a,0.3", "NaN,0.3"] {
             assert!(parse_reference(bad).is_err(), "{bad}");
         }
