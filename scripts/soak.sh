@@ -37,7 +37,8 @@
 #            session keeps one link to the router).
 #
 # Pass (every check below; exit 0), else fail (exit 1); 2: a setup error. After the warm-up (the
-# first SOAK_WARMUP_SECONDS, default 10 % of SOAK_SECONDS), for each process and series, the
+# first SOAK_WARMUP_SECONDS, default 10 % of SOAK_SECONDS or the first four swaps, whichever is
+# longer), for each process and series, the
 # growth = median of the last W samples - median of the first W samples after the warm-up
 # (W = 10 % of those samples, at least 3) must stay within:
 #   RSS       max(SOAK_RSS_MIB = 8 MiB, SOAK_RSS_PCT = 10 % of the first window's median)
@@ -89,7 +90,9 @@ SWAP_S="${SOAK_SWAP_SECONDS:-600}"     # seconds between model swaps
 SAMPLE_S="${SOAK_SAMPLE_SECONDS:-60}"  # seconds between resource samples
 STREAM_S="${SOAK_STREAM_SECONDS:-20}"  # seconds between stream clients
 STREAM_FRAMES="${SOAK_STREAM_FRAMES:-10}"
-WARMUP_S="${SOAK_WARMUP_SECONDS:-$((DURATION / 10))}"
+# The warm-up holds the first four model swaps: glibc's heap grows over a server's first swaps and
+# then holds (scripts/swap-rss.sh: +2.7-3.0 MiB by the fourth swap, under 0.6 MiB over the next 20).
+WARMUP_S="${SOAK_WARMUP_SECONDS:-$(( DURATION / 10 > 4 * SWAP_S ? DURATION / 10 : 4 * SWAP_S ))}"
 PORT="${SOAK_PORT:-17447}"
 DIR="${SOAK_DIR:-$TARGET/soak}"
 REPORT="${SOAK_REPORT:-$TARGET/soak-report.md}"

@@ -282,14 +282,18 @@ impl SganTrainer {
 
     /// The manifest's description of the training data.
     fn data_description(&self) -> String {
-        if self.args.dataset == "all" {
+        let eth_ucy = if self.args.dataset == "all" {
             "eth_ucy: union of the five train splits; validated on the union of the val splits"
-                .into()
+                .to_string()
         } else {
             format!(
                 "eth_ucy/{} leave-one-out: train on the other four scenes' train splits",
                 self.args.dataset
             )
+        };
+        match self.args.cafe_repeat {
+            0 => eth_ucy,
+            r => format!("{eth_ucy}; plus the JRDB café's train windows ×{r} and its val windows"),
         }
     }
 }
