@@ -49,13 +49,12 @@ never edited by hand.
 # ruff: noqa: E501 (schema defaults and descriptions are kept whole)
 from __future__ import annotations
 
-import enum
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from ._wire import Spec, WireMessage, decode_enum
+from ._wire import Spec, WireEnum, WireMessage
 
 
 '''
@@ -180,15 +179,12 @@ def docstring(text, indent):
 
 
 def gen_enum(name, schema):
-    out = [f"class {name}(str, enum.Enum):\n", docstring(schema.get("description"), 4)]
+    """A ``WireEnum`` (its ``from_json`` is the runtime's, shared by every enum)."""
+    out = [f"class {name}(WireEnum):\n", docstring(schema.get("description"), 4)]
     for alt in schema["oneOf"]:
         out.append(f"    {alt['const'].upper()} = {alt['const']!r}\n")
         out.append(docstring(alt.get("description"), 4))
-    out.append("\n    @classmethod\n    def from_json(cls, value: Any) -> " + f"{name}:\n")
-    out.append('        """Decodes a wire value (a ``DecodeError`` when unknown'
-               + (", else ``OTHER``" if any(a["const"] == "other" for a in schema["oneOf"])
-                  else "") + ')."""\n')
-    out.append("        return decode_enum(cls, value)\n\n\n")
+    out.append("\n\n")
     return "".join(out)
 
 

@@ -91,6 +91,16 @@ def decode_enum(cls: type[enum.Enum], value: Any) -> enum.Enum:
         raise DecodeError(f"unknown {cls.__name__} {value!r}") from None
 
 
+class WireEnum(str, enum.Enum):
+    """Base of the generated enums: members are their wire strings."""
+
+    @classmethod
+    def from_json(cls, value: Any):
+        """Decodes a wire value: ``decode_enum`` (a ``DecodeError`` when unknown, or ``OTHER``
+        where the enum has one)."""
+        return decode_enum(cls, value)
+
+
 class WireMessage:
     """Base of the generated message dataclasses."""
 

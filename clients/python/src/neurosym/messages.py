@@ -12,16 +12,15 @@ never edited by hand.
 # ruff: noqa: E501 (schema defaults and descriptions are kept whole)
 from __future__ import annotations
 
-import enum
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from ._wire import Spec, WireMessage, decode_enum
+from ._wire import Spec, WireEnum, WireMessage
 
 
-class AgentKind(str, enum.Enum):
+class AgentKind(WireEnum):
     """What kind of agent a track belongs to."""
     PEDESTRIAN = 'pedestrian'
     """A person walking; the kind the models are trained on."""
@@ -30,13 +29,8 @@ class AgentKind(str, enum.Enum):
     OTHER = 'other'
     """Anything else. A JSON kind this version does not know also decodes as `other`."""
 
-    @classmethod
-    def from_json(cls, value: Any) -> AgentKind:
-        """Decodes a wire value (a ``DecodeError`` when unknown, else ``OTHER``)."""
-        return decode_enum(cls, value)
 
-
-class ErrorCode(str, enum.Enum):
+class ErrorCode(WireEnum):
     """Why a query failed. JSON: the snake_case name, for example `"bad_request"`.
 
     The set is closed in v1: a new code is a breaking change, except `deadline_exceeded`,
@@ -66,13 +60,8 @@ class ErrorCode(str, enum.Enum):
     only to requests that carry a deadline. Not worth retrying: its caller has given up.
     """
 
-    @classmethod
-    def from_json(cls, value: Any) -> ErrorCode:
-        """Decodes a wire value (a ``DecodeError`` when unknown)."""
-        return decode_enum(cls, value)
 
-
-class HealthStatus(str, enum.Enum):
+class HealthStatus(WireEnum):
     """A replica's overall state. JSON: `"ok"`, `"degraded"` or `"draining"`."""
     OK = 'ok'
     """Serving normally."""
@@ -81,23 +70,13 @@ class HealthStatus(str, enum.Enum):
     DRAINING = 'draining'
     """Shutting down: finishing accepted work, refusing new work with `shutting_down`."""
 
-    @classmethod
-    def from_json(cls, value: Any) -> HealthStatus:
-        """Decodes a wire value (a ``DecodeError`` when unknown)."""
-        return decode_enum(cls, value)
 
-
-class Q12(str, enum.Enum):
+class Q12(WireEnum):
     """How q1 and q2 are computed, as a selector parameter (`q12=projection`)."""
     PROJECTION = 'projection'
     """The displacement projected on the line between the agents (the double cross)."""
     DISTANCE = 'distance'
     """The change of distance to the other agent's previous position."""
-
-    @classmethod
-    def from_json(cls, value: Any) -> Q12:
-        """Decodes a wire value (a ``DecodeError`` when unknown)."""
-        return decode_enum(cls, value)
 
 
 @dataclass(eq=False)
