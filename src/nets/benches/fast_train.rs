@@ -18,7 +18,7 @@ use neurosym_core::dataset::{EthUcyScene, Split, data_root};
 use neurosym_core::rng::Rng;
 use neurosym_core::window::{SceneWindow, WindowConfig, WindowSet};
 use neurosym_nets::fast::{FastGeneratorStep, LossWeights, TrainBuffers, simd, train_step_flops};
-use neurosym_nets::sgan::{Generator, Pooling, SceneIndex, SganConfig, variety_loss};
+use neurosym_nets::sgan::{Generator, Pooling, SganConfig, variety_loss};
 
 const K: usize = 20;
 const SCENES: usize = 64;
@@ -37,32 +37,12 @@ fn flat(windows: &[&SceneWindow], cfg: &SganConfig, rng: &mut Rng) -> TrainBuffe
 
 /// The candle forward of all K samples and the autograd of the variety loss.
 fn candle_step(g: &Generator, f: &TrainBuffers, cfg: &SganConfig) -> f32 {
-    let dev = Device::Cpu;
-    let n: usize = f.sizes.iter().sum();
-    let run = || -> candle_core::Result<f32> {
-        let scenes = SceneIndex::from_sizes(&f.sizes, &dev).map_err(candle_core::Error::wrap)?;
-        let abs = Tensor::from_slice(&f.obs_abs, (cfg.obs_len, n, 2), &dev)?;
-        let rel = Tensor::from_slice(&f.obs_rel, (cfg.obs_len, n, 2), &dev)?;
-        let gt = Tensor::from_slice(&f.pred_rel, (cfg.pred_len, n, 2), &dev)?;
-        let w = (!f.pair_weights.is_empty())
-            .then(|| {
-                Tensor::from_slice(
-                    &f.pair_weights,
-                    (f.pair_weights.len() / cfg.obs_len, cfg.obs_len),
-                    &dev,
-                )
-            })
-            .transpose()?;
-        let z = Tensor::from_slice(&f.noise, (f.sizes.len(), K, cfg.noise_dim), &dev)?
-            .transpose(0, 1)?
-            .contiguous()?;
-        let fake = g
-            .forward(&abs, &rel, &scenes, w.as_ref(), &z)
-            .map_err(candle_core::Error::wrap)?;
-        let loss = variety_loss(&fake, &gt, None, &scenes).map_err(candle_core::Error::wrap)?;
+    let run = || -> neurosym_nets::Result<f32> {
+        let (fake, gt, scenes) = f.candle_forward(g, cfg, K, &Device::Cpu)?;
+        let loss = variety_loss(&fake, &gt, None, &scenes)?;
         let grads = loss.backward()?;
         black_box(grads);
-        loss.to_scalar::<f32>()
+        Ok(loss.to_scalar::<f32>()?)
     };
     run().expect("candle step")
 }

@@ -116,14 +116,7 @@ fn bench_forward(c: &mut Criterion) {
 
     // A server-style batch: 32 concurrent queries of 10 agents in one predict_batch.
     let scenes: Vec<PreparedScene> = (0..32).map(|i| scene(10 + i % 2, 8)).collect();
-    let jobs: Vec<PredictJob<'_>> = scenes
-        .iter()
-        .enumerate()
-        .map(|(i, scene)| PredictJob {
-            scene,
-            options: options(i as u64),
-        })
-        .collect();
+    let jobs = PredictJob::for_scenes(&scenes, |i| options(i as u64));
     let mut g = c.benchmark_group("batch32_scenes");
     g.throughput(Throughput::Elements(jobs.len() as u64));
     for (label, pred, _) in &preds {

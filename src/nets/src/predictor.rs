@@ -171,6 +171,23 @@ pub struct PredictJob<'a> {
     pub options: PredictOptions,
 }
 
+impl<'a> PredictJob<'a> {
+    /// One job per scene of `scenes`, in order, scene `i` with the options `options(i)`.
+    pub fn for_scenes(
+        scenes: &'a [PreparedScene],
+        mut options: impl FnMut(usize) -> PredictOptions,
+    ) -> Vec<Self> {
+        scenes
+            .iter()
+            .enumerate()
+            .map(|(i, scene)| PredictJob {
+                scene,
+                options: options(i),
+            })
+            .collect()
+    }
+}
+
 /// A trajectory predictor. Implementations are immutable after loading and shareable across
 /// threads; inference state (buffers) lives on the caller's side or inside the call.
 pub trait Predictor: Send + Sync {
@@ -217,6 +234,11 @@ pub fn check_job(spec: &ModelSpec, job: &PredictJob<'_>) -> Result<()> {
         )));
     }
     Ok(())
+}
+
+/// Checks every job of a batch against a spec ([`check_job`]); the first misfit is the error.
+pub fn check_jobs(spec: &ModelSpec, jobs: &[PredictJob<'_>]) -> Result<()> {
+    jobs.iter().try_for_each(|job| check_job(spec, job))
 }
 
 /// Constant velocity as a [`Predictor`]: the `cv` model (the server's fallback, sampled as CV-S)

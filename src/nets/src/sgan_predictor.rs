@@ -14,7 +14,7 @@ use candle_core::{DType, Device, Tensor};
 use candle_nn::VarBuilder;
 
 use crate::model_file::{Manifest, ModelFileError, QtcSettings};
-use crate::predictor::{Architecture, ModelSpec, PredictJob, Prediction, Predictor, check_job};
+use crate::predictor::{Architecture, ModelSpec, PredictJob, Prediction, Predictor, check_jobs};
 use crate::sgan::{Generator, Pooling, SceneIndex, SganConfig, packing};
 use crate::{Error, Result};
 
@@ -142,9 +142,7 @@ impl Predictor for SganPredictor {
     }
 
     fn predict_batch(&self, jobs: &[PredictJob<'_>]) -> Result<Vec<Prediction>> {
-        for job in jobs {
-            check_job(&self.spec, job)?;
-        }
+        check_jobs(&self.spec, jobs)?;
         let cfg = self.generator.config();
         let obs_len = cfg.obs_len;
         // Jobs with agents, in order; empty scenes get empty predictions.

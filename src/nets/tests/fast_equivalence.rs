@@ -13,7 +13,7 @@ use std::sync::Arc;
 
 use candle_core::{DType, Device, Tensor};
 use candle_nn::{VarBuilder, VarMap};
-use common::{Rng as TestRng, TestResult};
+use common::{Rng as TestRng, TestResult, reseed_with, uniform_bound};
 use neurosym_core::qtc::QtcConfig;
 use neurosym_nets::fast::{BatchInput, FastScratch, FastSganPredictor, InferenceBackend};
 use neurosym_nets::loader::predictor_from_bytes_with;
@@ -236,18 +236,11 @@ fn compare_on_random_scenes(
         .zip(&centres)
         .map(|(s, c)| moved(s, [-c[0], -c[1]]))
         .collect();
-    let jobs: Vec<PredictJob<'_>> = scenes
-        .iter()
-        .enumerate()
-        .map(|(i, scene)| PredictJob {
-            scene,
-            options: PredictOptions {
-                samples: [20, 3, 20, 5, 20][i],
-                horizon: [spec.max_horizon, 4, spec.max_horizon, spec.max_horizon, 6][i],
-                seed: 1000 + i as u64,
-            },
-        })
-        .collect();
+    let jobs = PredictJob::for_scenes(&scenes, |i| PredictOptions {
+        samples: [20, 3, 20, 5, 20][i],
+        horizon: [spec.max_horizon, 4, spec.max_horizon, spec.max_horizon, 6][i],
+        seed: 1000 + i as u64,
+    });
     let reference_jobs: Vec<PredictJob<'_>> = jobs
         .iter()
         .zip(&at_origin)
@@ -347,25 +340,13 @@ fn released_checkpoints_fast_equals_candle() -> TestResult {
 /// Kaiming normal), biases U(±1/√len). Larger LSTM weights make an untrained decoder chaotic, which
 /// no trained or released model is, and amplify float rounding beyond what serving sees.
 fn reseed_at_training_scale(varmap: &VarMap, seed: u64) -> TestResult {
-    let mut rng = TestRng::new(seed);
-    let data = varmap.data().lock().map_err(|e| e.to_string())?;
-    let mut names: Vec<&String> = data.keys().collect();
-    names.sort();
-    for name in names {
-        let var = &data[name];
-        let dims = var.dims().to_vec();
-        let bound = if name.contains("_l0") {
+    reseed_with(varmap, seed, |name, dims| {
+        if name.contains("_l0") {
             1.0 / ((dims[0] / 4) as f32).sqrt()
         } else {
-            match dims.as_slice() {
-                [_, fan_in] => (6.0 / *fan_in as f32).sqrt(),
-                [len] => 1.0 / (*len as f32).sqrt(),
-                _ => 0.1,
-            }
-        };
-        var.set(&rng.uniform_tensor(&dims, -bound, bound)?)?;
-    }
-    Ok(())
+            uniform_bound(dims)
+        }
+    })
 }
 
 /// A model file with seeded random generator weights for `arch`.

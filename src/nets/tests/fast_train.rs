@@ -15,7 +15,7 @@ use neurosym_core::window::{SceneWindow, WindowConfig, WindowSet};
 use neurosym_nets::fast::{FastGeneratorStep, LossWeights, TrainBuffers};
 use neurosym_nets::sgan::config::Decoding;
 use neurosym_nets::sgan::{
-    Generator, Pooling, SceneIndex, SganConfig, agent_variety_loss, l2_loss_samples, variety_loss,
+    Generator, Pooling, SganConfig, agent_variety_loss, l2_loss_samples, variety_loss,
 };
 
 const K: usize = 20;
@@ -48,27 +48,8 @@ fn candle_reference(
     cfg: &SganConfig,
     agent: f64,
 ) -> TestResult<(f64, Vec<usize>, HashMap<String, Tensor>)> {
-    let dev = Device::Cpu;
-    let n: usize = f.sizes.iter().sum();
     let s = f.sizes.len();
-    let scenes = SceneIndex::from_sizes(&f.sizes, &dev)?;
-    let obs_abs = Tensor::from_slice(&f.obs_abs, (cfg.obs_len, n, 2), &dev)?;
-    let obs_rel = Tensor::from_slice(&f.obs_rel, (cfg.obs_len, n, 2), &dev)?;
-    let pred_rel = Tensor::from_slice(&f.pred_rel, (cfg.pred_len, n, 2), &dev)?;
-    let weights = (!f.pair_weights.is_empty())
-        .then(|| {
-            Tensor::from_slice(
-                &f.pair_weights,
-                (f.pair_weights.len() / cfg.obs_len, cfg.obs_len),
-                &dev,
-            )
-        })
-        .transpose()?;
-    // (S, K, d) -> (K, S, d)
-    let z = Tensor::from_slice(&f.noise, (s, K, cfg.noise_dim), &dev)?
-        .transpose(0, 1)?
-        .contiguous()?;
-    let fake = g.forward(&obs_abs, &obs_rel, &scenes, weights.as_ref(), &z)?;
+    let (fake, pred_rel, scenes) = f.candle_forward(g, cfg, K, &Device::Cpu)?;
     let loss = (variety_loss(&fake, &pred_rel, None, &scenes)?
         + (agent_variety_loss(&fake, &pred_rel, &scenes)? * agent)?)?;
     let per_scene = scenes

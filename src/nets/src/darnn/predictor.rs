@@ -26,7 +26,7 @@ use neurosym_core::track::Point;
 use super::encoding::predict_windows;
 use super::{Darnn, DarnnConfig};
 use crate::model_file::{Manifest, ModelFileError};
-use crate::predictor::{Architecture, ModelSpec, PredictJob, Prediction, Predictor, check_job};
+use crate::predictor::{Architecture, ModelSpec, PredictJob, Prediction, Predictor, check_jobs};
 use crate::{Error, Result};
 
 /// A DA-RNN ready to serve.
@@ -117,9 +117,7 @@ impl Predictor for DarnnPredictor {
     }
 
     fn predict_batch(&self, jobs: &[PredictJob<'_>]) -> Result<Vec<Prediction>> {
-        for job in jobs {
-            check_job(&self.spec, job)?;
-        }
+        check_jobs(&self.spec, jobs)?;
         let cfg = self.net.config();
         let t = cfg.obs_len;
         let horizon = jobs.iter().map(|j| j.options.horizon).max().unwrap_or(1);
@@ -224,6 +222,17 @@ mod tests {
         })
     }
 
+    /// The variables of `vm` as tensors under their names.
+    fn varmap_tensors(vm: &VarMap) -> std::result::Result<HashMap<String, Tensor>, &'static str> {
+        Ok(vm
+            .data()
+            .lock()
+            .map_err(|_| "lock")?
+            .iter()
+            .map(|(k, v)| (k.clone(), v.as_tensor().clone()))
+            .collect())
+    }
+
     fn scene(objects: Vec<Point>) -> PreparedScene {
         let mut positions = Vec::new();
         for t in 0..3 {
@@ -249,13 +258,7 @@ mod tests {
         let vm = VarMap::new();
         let net = Darnn::new(&cfg, VarBuilder::from_varmap(&vm, DType::F32, &Device::Cpu))?;
         tf_init(&vm, &mut Rng::new(11))?;
-        let tensors: HashMap<String, Tensor> = vm
-            .data()
-            .lock()
-            .map_err(|_| "lock")?
-            .iter()
-            .map(|(k, v)| (k.clone(), v.as_tensor().clone()))
-            .collect();
+        let tensors = varmap_tensors(&vm)?;
         let m = manifest(&cfg)?;
         let dir = tempfile::tempdir()?;
         let path = dir.path().join("d.safetensors");
@@ -304,13 +307,7 @@ mod tests {
         let cfg = cfg();
         let vm = VarMap::new();
         Darnn::new(&cfg, VarBuilder::from_varmap(&vm, DType::F32, &Device::Cpu))?;
-        let tensors: HashMap<String, Tensor> = vm
-            .data()
-            .lock()
-            .map_err(|_| "lock")?
-            .iter()
-            .map(|(k, v)| (k.clone(), v.as_tensor().clone()))
-            .collect();
+        let tensors = varmap_tensors(&vm)?;
         let mut m = manifest(&cfg)?;
         m.architecture = Architecture::Darnn;
         assert!(DarnnPredictor::from_manifest("d", &m, tensors.clone()).is_err());

@@ -314,21 +314,13 @@ impl SganConfig {
                 })? as usize;
             }
         }
-        let text = |key: &str| args.get(key).and_then(|v| v.as_str());
-        if let Some(s) = text("noise_type") {
-            cfg.noise_type = match s {
-                "gaussian" => NoiseType::Gaussian,
-                "uniform" => NoiseType::Uniform,
-                other => return Err(Error::Config(format!("unknown noise_type {other:?}"))),
-            };
-        }
-        if let Some(s) = text("noise_mix_type") {
-            cfg.noise_mix_type = match s {
-                "global" => NoiseMixType::Global,
-                "ped" => NoiseMixType::Ped,
-                other => return Err(Error::Config(format!("unknown noise_mix_type {other:?}"))),
-            };
-        }
+        let noise_types = [
+            ("gaussian", NoiseType::Gaussian),
+            ("uniform", NoiseType::Uniform),
+        ];
+        choice(args, "noise_type", &noise_types, &mut cfg.noise_type)?;
+        let mix_types = [("global", NoiseMixType::Global), ("ped", NoiseMixType::Ped)];
+        choice(args, "noise_mix_type", &mix_types, &mut cfg.noise_mix_type)?;
         match args.get("pooling_type") {
             None => {}
             Some(serde_json::Value::Null) => cfg.pooling = Pooling::None,
@@ -341,13 +333,11 @@ impl SganConfig {
                 };
             }
         }
-        if let Some(s) = text("d_type") {
-            cfg.d_type = match s {
-                "local" => DiscriminatorType::Local,
-                "global" => DiscriminatorType::Global,
-                other => return Err(Error::Config(format!("unknown d_type {other:?}"))),
-            };
-        }
+        let d_types = [
+            ("local", DiscriminatorType::Local),
+            ("global", DiscriminatorType::Global),
+        ];
+        choice(args, "d_type", &d_types, &mut cfg.d_type)?;
         let truthy = |key: &str| match args.get(key) {
             Some(serde_json::Value::Bool(b)) => *b,
             Some(serde_json::Value::Number(n)) => n.as_f64().is_some_and(|x| x != 0.0),
@@ -368,4 +358,23 @@ impl SganConfig {
         cfg.validate()?;
         Ok(cfg)
     }
+}
+
+/// Sets `into` to the value `choices` names by the string `args[key]`; an absent key (or one that
+/// is not a string) keeps it, a name not in `choices` is an error.
+fn choice<T: Copy>(
+    args: &serde_json::Value,
+    key: &str,
+    choices: &[(&str, T)],
+    into: &mut T,
+) -> Result<()> {
+    let Some(name) = args.get(key).and_then(|v| v.as_str()) else {
+        return Ok(());
+    };
+    *into = choices
+        .iter()
+        .find(|&&(n, _)| n == name)
+        .map(|&(_, value)| value)
+        .ok_or_else(|| Error::Config(format!("unknown {key} {name:?}")))?;
+    Ok(())
 }

@@ -27,8 +27,8 @@ use candle_nn::{Linear, Module, VarBuilder};
 use neurosym_core::qtc::{QtcConfig, SceneLabeller};
 use neurosym_core::track::Point;
 
-use super::init::linear;
 use super::mlp::Mlp;
+use super::pool::pre_pool_layers;
 use super::scene::SceneIndex;
 use crate::model_file::{AlphaMode, QtcSettings};
 use crate::{Error, Result};
@@ -133,12 +133,16 @@ impl NeuroSymPool {
         bottleneck_dim: usize,
         vb: VarBuilder,
     ) -> Result<Self> {
+        let (spatial_embedding, mlp_pre_pool) = pre_pool_layers(
+            embedding_dim,
+            obs_len * embedding_dim + h_dim,
+            mlp_dim,
+            bottleneck_dim,
+            &vb,
+        )?;
         Ok(Self {
-            spatial_embedding: linear(2, embedding_dim, vb.pp("spatial_embedding"))?,
-            mlp_pre_pool: Mlp::new(
-                &[obs_len * embedding_dim + h_dim, mlp_dim, bottleneck_dim],
-                vb.pp("mlp_pre_pool"),
-            )?,
+            spatial_embedding,
+            mlp_pre_pool,
             obs_len,
             embedding_dim,
             h_dim,

@@ -19,6 +19,21 @@ use super::mlp::Mlp;
 use super::scene::SceneIndex;
 use crate::{Error, Result};
 
+/// The layers of a pooling under `vb`: phi `Linear(2 → embedding_dim)` (`spatial_embedding`) and
+/// the MLP `[input_dim → mlp_dim → bottleneck_dim]` (`mlp_pre_pool`).
+pub(super) fn pre_pool_layers(
+    embedding_dim: usize,
+    input_dim: usize,
+    mlp_dim: usize,
+    bottleneck_dim: usize,
+    vb: &VarBuilder,
+) -> Result<(Linear, Mlp)> {
+    Ok((
+        linear(2, embedding_dim, vb.pp("spatial_embedding"))?,
+        Mlp::new(&[input_dim, mlp_dim, bottleneck_dim], vb.pp("mlp_pre_pool"))?,
+    ))
+}
+
 /// `PoolHiddenNet`; names `spatial_embedding.*` and `mlp_pre_pool.{0,2}.*` under its prefix.
 #[derive(Debug, Clone)]
 pub struct PoolHiddenNet {
@@ -37,12 +52,16 @@ impl PoolHiddenNet {
         bottleneck_dim: usize,
         vb: VarBuilder,
     ) -> Result<Self> {
+        let (spatial_embedding, mlp_pre_pool) = pre_pool_layers(
+            embedding_dim,
+            embedding_dim + h_dim,
+            mlp_dim,
+            bottleneck_dim,
+            &vb,
+        )?;
         Ok(Self {
-            spatial_embedding: linear(2, embedding_dim, vb.pp("spatial_embedding"))?,
-            mlp_pre_pool: Mlp::new(
-                &[embedding_dim + h_dim, mlp_dim, bottleneck_dim],
-                vb.pp("mlp_pre_pool"),
-            )?,
+            spatial_embedding,
+            mlp_pre_pool,
             h_dim,
         })
     }

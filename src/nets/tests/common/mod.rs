@@ -71,6 +71,26 @@ impl Rng {
 /// Overwrites every variable of `varmap` (in name order) with seeded values: 2-D weights
 /// U(±√(6 / fan_in)) (Kaiming-uniform scale), 1-D tensors U(±1/√len). Makes tests deterministic.
 pub fn reseed(varmap: &VarMap, seed: u64) -> TestResult {
+    reseed_with(varmap, seed, |_, dims| uniform_bound(dims))
+}
+
+/// The bound of [`reseed`]'s U(±bound) for a tensor of `dims`: √(6 / fan_in) for 2-D weights,
+/// 1/√len for 1-D tensors, 0.1 otherwise.
+pub fn uniform_bound(dims: &[usize]) -> f32 {
+    match dims {
+        [_, fan_in] => (6.0 / *fan_in as f32).sqrt(),
+        [len] => 1.0 / (*len as f32).sqrt(),
+        _ => 0.1,
+    }
+}
+
+/// Overwrites every variable of `varmap` (in name order, one seeded stream) with values
+/// U(±`bound(name, dims)`).
+pub fn reseed_with(
+    varmap: &VarMap,
+    seed: u64,
+    bound: impl Fn(&str, &[usize]) -> f32,
+) -> TestResult {
     let mut rng = Rng::new(seed);
     let data = varmap.data().lock().map_err(|e| e.to_string())?;
     let mut names: Vec<&String> = data.keys().collect();
@@ -78,11 +98,7 @@ pub fn reseed(varmap: &VarMap, seed: u64) -> TestResult {
     for name in names {
         let var = &data[name];
         let dims = var.dims().to_vec();
-        let bound = match dims.as_slice() {
-            [_, fan_in] => (6.0 / *fan_in as f32).sqrt(),
-            [len] => 1.0 / (*len as f32).sqrt(),
-            _ => 0.1,
-        };
+        let bound = bound(name, &dims);
         var.set(&rng.uniform_tensor(&dims, -bound, bound)?)?;
     }
     Ok(())

@@ -21,6 +21,7 @@
 
 mod params;
 mod pool;
+mod reference;
 mod tape;
 mod winners;
 
