@@ -156,18 +156,11 @@ fn predict_chunk(
             static_objects: Vec::new(),
         })
         .collect();
-    let jobs: Vec<PredictJob<'_>> = scenes
-        .iter()
-        .enumerate()
-        .map(|(i, scene)| PredictJob {
-            scene,
-            options: PredictOptions {
-                samples: plan.draws(),
-                horizon: wcfg.pred_len,
-                seed: window_seed(plan.seed, plan.stream, first + i),
-            },
-        })
-        .collect();
+    let jobs = PredictJob::for_scenes(&scenes, |i| PredictOptions {
+        samples: plan.draws(),
+        horizon: wcfg.pred_len,
+        seed: window_seed(plan.seed, plan.stream, first + i),
+    });
     Ok(predictor.predict_batch(&jobs)?)
 }
 

@@ -105,16 +105,8 @@ where
     for a in 0..w.num_agents() {
         for s in 0..pred.samples {
             let start = w.pos(panel.obs_len - 1, a);
-            let line = std::iter::once(start)
-                .chain((0..pred.horizon).map(|t| pred.at(s, t, a)))
-                .map(|q| (q[0], q[1]));
-            let series = chart.draw_series(LineSeries::new(line, style))?;
-            if a == 0 && s == 0 {
-                let legend = panel.colour.stroke_width(2);
-                series
-                    .label(panel.samples_label.clone())
-                    .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], legend));
-            }
+            let path = (0..pred.horizon).map(|t| pred.at(s, t, a));
+            draw_path(chart, panel, start, path, style, a == 0 && s == 0)?;
         }
     }
     Ok(())
@@ -139,16 +131,8 @@ where
                 .colour
                 .mix(0.25 + 0.75 * p)
                 .stroke_width(1 + (5.0 * p).round() as u32);
-            let line = std::iter::once(start)
-                .chain(mode.path.iter().copied())
-                .map(|q| (q[0], q[1]));
-            let series = chart.draw_series(LineSeries::new(line, style))?;
-            if a == 0 && i == 0 {
-                let legend = panel.colour.stroke_width(2);
-                series
-                    .label(panel.samples_label.clone())
-                    .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], legend));
-            }
+            let path = mode.path.iter().copied();
+            draw_path(chart, panel, start, path, style, a == 0 && i == 0)?;
             if let (Some(end), true) = (mode.path.last(), p >= 0.1) {
                 chart.draw_series(std::iter::once(Text::new(
                     format!("{p:.2}"),
@@ -157,6 +141,30 @@ where
                 )))?;
             }
         }
+    }
+    Ok(())
+}
+
+/// One sample or mode: a line from `start` (the agent's last observed position) through `path`
+/// in `style`; the `first` one carries the samples' legend entry.
+fn draw_path<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    panel: &Panel,
+    start: Point,
+    path: impl Iterator<Item = Point>,
+    style: ShapeStyle,
+    first: bool,
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let line = std::iter::once(start).chain(path).map(|q| (q[0], q[1]));
+    let series = chart.draw_series(LineSeries::new(line, style))?;
+    if first {
+        let legend = panel.colour.stroke_width(2);
+        series
+            .label(panel.samples_label.clone())
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], legend));
     }
     Ok(())
 }
