@@ -96,28 +96,12 @@ pub struct FastSganPredictor {
     spec: ModelSpec,
     model: FastSgan,
     weighting: Option<PairWeighting>,
-}
-
-/// Idle scratch sets, shared by every fast predictor of the process: a call takes one (or makes
-/// the first) and puts it back, so concurrent callers (one worker per core) each reuse their own,
-/// and a hot-reloaded model reuses the buffers its predecessor grew instead of allocating and
-/// growing a new set per worker while the old model's sets are still alive. A set grows to the
-/// largest call it served.
-static SCRATCH: Mutex<Vec<Scratch>> = Mutex::new(Vec::new());
-
-fn take_scratch() -> Scratch {
-    SCRATCH
-        .lock()
-        .unwrap_or_else(std::sync::PoisonError::into_inner)
-        .pop()
-        .unwrap_or_default()
-}
-
-fn return_scratch(s: Scratch) {
-    SCRATCH
-        .lock()
-        .unwrap_or_else(std::sync::PoisonError::into_inner)
-        .push(s);
+    /// Idle scratch sets; a call takes one (or makes the first) and puts it back, so concurrent
+    /// callers (one worker per core) each reuse their own. They are the model's, freed with it:
+    /// with one process-wide pool instead, the soak's replicas grew by 11 MiB in 24 minutes
+    /// (1.5 MiB with these; docs/operations.md, "Soak"), the sets a swapped-out model grew
+    /// (SGAN-20VP-20's larger pooling) staying behind.
+    scratch: Mutex<Vec<Scratch>>,
 }
 
 impl FastSganPredictor {
@@ -134,12 +118,28 @@ impl FastSganPredictor {
             spec: reference.spec().clone(),
             model: FastSgan { w },
             weighting: reference.weighting().cloned(),
+            scratch: Mutex::new(Vec::new()),
         })
     }
 
     /// The generator on flat buffers.
     pub fn model(&self) -> &FastSgan {
         &self.model
+    }
+
+    fn take_scratch(&self) -> Scratch {
+        self.scratch
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .pop()
+            .unwrap_or_default()
+    }
+
+    fn return_scratch(&self, s: Scratch) {
+        self.scratch
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .push(s);
     }
 
     /// Flattens the live jobs (`b.live`) into `b` (the layout of [`packing`]); returns the
@@ -239,7 +239,7 @@ impl Predictor for FastSganPredictor {
         if jobs.iter().all(|j| j.scene.num_agents == 0) {
             return Ok(out);
         }
-        let mut s = take_scratch();
+        let mut s = self.take_scratch();
         s.input.live.clear();
         s.input
             .live
@@ -249,11 +249,11 @@ impl Predictor for FastSganPredictor {
             .iter()
             .map(|j| j.scene.num_agents * j.options.samples)
             .sum();
-        let mut helper = (threads > 1 && rows >= WIDE_ROWS).then(take_scratch);
+        let mut helper = (threads > 1 && rows >= WIDE_ROWS).then(|| self.take_scratch());
         let result = self.run(jobs, &mut s, helper.as_mut(), &mut out);
-        return_scratch(s);
+        self.return_scratch(s);
         if let Some(h) = helper {
-            return_scratch(h);
+            self.return_scratch(h);
         }
         result.map(|()| out)
     }
