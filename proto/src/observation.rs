@@ -6,7 +6,7 @@
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use crate::message::{default_version, impl_message};
+use crate::message::{PROTOCOL_VERSION, default_version, impl_message};
 use crate::snapshot::{AgentKind, PredictOptions, StaticObject};
 
 /// One frame of a stream. Travels as JSON or bincode (the publication's encoding says which;
@@ -39,6 +39,28 @@ pub struct Observation {
 
 impl_message!(Observation, "observation", bincode: true);
 
+impl Observation {
+    /// Frame `seq` at `stamp` in `frame_id`, seeing `agents`: no static objects, the default
+    /// model and options.
+    pub fn new(
+        seq: u64,
+        stamp: f64,
+        frame_id: impl Into<String>,
+        agents: Vec<ObservedAgent>,
+    ) -> Self {
+        Self {
+            version: PROTOCOL_VERSION,
+            seq,
+            stamp,
+            frame_id: frame_id.into(),
+            agents,
+            static_objects: Vec::new(),
+            model: None,
+            options: PredictOptions::default(),
+        }
+    }
+}
+
 /// One agent seen in a frame.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct ObservedAgent {
@@ -51,4 +73,16 @@ pub struct ObservedAgent {
     pub x: f64,
     /// y in metres, at the frame's `stamp`.
     pub y: f64,
+}
+
+impl ObservedAgent {
+    /// A pedestrian `id` at `(x, y)`.
+    pub fn pedestrian(id: impl Into<String>, x: f64, y: f64) -> Self {
+        Self {
+            id: id.into(),
+            kind: AgentKind::Pedestrian,
+            x,
+            y,
+        }
+    }
 }

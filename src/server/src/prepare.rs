@@ -109,53 +109,31 @@ pub fn validate(s: &Snapshot, limits: &Limits) -> Result<(), ServeError> {
         finite(|| format!("static_objects[{index}].x"), object.x)?;
         finite(|| format!("static_objects[{index}].y"), object.y)?;
     }
-    match s.options.samples {
-        Some(0) => {
-            return Err(ServeError::BadOption {
-                option: "options.samples",
-                reason: "must be at least 1".into(),
-            });
-        }
-        Some(k) if k > limits.max_samples => {
-            return Err(limit(
-                format!("options.samples is {k}"),
-                "max_samples",
-                limits.max_samples,
-            ));
-        }
-        _ => {}
-    }
-    validate_modes(&s.options, limits)
+    let o = &s.options;
+    count_option(
+        "options.samples",
+        o.samples,
+        "max_samples",
+        limits.max_samples,
+    )?;
+    count_option("options.modes", o.modes, "max_modes", limits.max_modes)?;
+    count_option("options.draws", o.draws, "max_samples", limits.max_samples)
 }
 
-/// `options.modes` in 1..=`max_modes` and `options.draws` in 1..=`max_samples`.
-fn validate_modes(o: &neurosym_proto::PredictOptions, limits: &Limits) -> Result<(), ServeError> {
-    match o.modes {
-        Some(0) => {
-            return Err(ServeError::BadOption {
-                option: "options.modes",
-                reason: "must be at least 1".into(),
-            });
-        }
-        Some(k) if k > limits.max_modes => {
-            return Err(limit(
-                format!("options.modes is {k}"),
-                "max_modes",
-                limits.max_modes,
-            ));
-        }
-        _ => {}
-    }
-    match o.draws {
+/// A count option (`option`, for example `options.samples`): absent, or in 1..=`max` (the
+/// limit `limit_name`).
+fn count_option(
+    option: &'static str,
+    value: Option<u32>,
+    limit_name: &'static str,
+    max: u32,
+) -> Result<(), ServeError> {
+    match value {
         Some(0) => Err(ServeError::BadOption {
-            option: "options.draws",
+            option,
             reason: "must be at least 1".into(),
         }),
-        Some(m) if m > limits.max_samples => Err(limit(
-            format!("options.draws is {m}"),
-            "max_samples",
-            limits.max_samples,
-        )),
+        Some(k) if k > max => Err(limit(format!("{option} is {k}"), limit_name, max)),
         _ => Ok(()),
     }
 }

@@ -248,54 +248,35 @@ struct Declared {
     token: zenoh::liveliness::LivelinessToken,
 }
 
+/// A queryable's handler.
+type Handler = fn(&Service, Query);
+
 async fn declare(session: &zenoh::Session, service: &Arc<Service>) -> anyhow::Result<Declared> {
     let zid = &service.zid;
-    let on = |f: fn(&Service, Query)| {
+    let on = |f: Handler| {
         let service = service.clone();
         move |query: Query| f(&service, query)
     };
     let err = |what: &str, e: zenoh::Error| anyhow!("cannot declare {what}: {e}");
-    let mut queryables = Vec::with_capacity(5);
-    queryables.push(
-        session
-            .declare_queryable(keys::PREDICT_ANY)
-            .complete(true)
-            .callback(on(Service::on_predict))
-            .await
-            .map_err(|e| err(keys::PREDICT_ANY, e))?,
-    );
-    let replica = keys::replica_predict_any(zid);
-    queryables.push(
-        session
-            .declare_queryable(replica.clone())
-            .complete(true)
-            .callback(on(Service::on_predict))
-            .await
-            .map_err(|e| err(&replica, e))?,
-    );
-    queryables.push(
-        session
-            .declare_queryable(keys::MODELS)
-            .callback(on(Service::on_models))
-            .await
-            .map_err(|e| err(keys::MODELS, e))?,
-    );
-    queryables.push(
-        session
-            .declare_queryable(keys::HEALTH)
-            .callback(on(Service::on_health))
-            .await
-            .map_err(|e| err(keys::HEALTH, e))?,
-    );
-    let stats = keys::stats(zid);
-    queryables.push(
-        session
-            .declare_queryable(stats.clone())
-            .complete(true)
-            .callback(on(Service::on_stats))
-            .await
-            .map_err(|e| err(&stats, e))?,
-    );
+    // Each key, whether its queryable is complete, and its handler.
+    let handlers: [(String, bool, Handler); 5] = [
+        (keys::PREDICT_ANY.to_owned(), true, Service::on_predict),
+        (keys::replica_predict_any(zid), true, Service::on_predict),
+        (keys::MODELS.to_owned(), false, Service::on_models),
+        (keys::HEALTH.to_owned(), false, Service::on_health),
+        (keys::stats(zid), true, Service::on_stats),
+    ];
+    let mut queryables = Vec::with_capacity(handlers.len());
+    for (key, complete, handler) in handlers {
+        queryables.push(
+            session
+                .declare_queryable(key.clone())
+                .complete(complete)
+                .callback(on(handler))
+                .await
+                .map_err(|e| err(&key, e))?,
+        );
+    }
     let alive = keys::alive(zid);
     let token = session
         .liveliness()

@@ -7,7 +7,7 @@ use std::sync::Arc;
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
-use neurosym_proto::{AgentKind, Observation, ObservedAgent, PROTOCOL_VERSION, PredictOptions};
+use neurosym_proto::{Observation, ObservedAgent, PredictOptions};
 use neurosym_ros2::attachment::Attachment;
 use zenoh::bytes::ZBytes;
 
@@ -169,30 +169,20 @@ impl Ingest<'_> {
             let track = ids.id(&person.track, p.x, p.y, stamp, ros2.jump_distance_m);
             let id = track.id.clone();
             seen.push(track);
-            agents.push(ObservedAgent {
-                id: id.clone(),
-                kind: AgentKind::Pedestrian,
-                x: p.x,
-                y: p.y,
-            });
+            agents.push(ObservedAgent::pedestrian(id.clone(), p.x, p.y));
             people.push((id, person));
         }
         let seq = msg
             .attachment
             .map_or(0, |a| a.sequence_number.max(0) as u64);
         let frame = Observation {
-            version: PROTOCOL_VERSION,
-            seq,
-            stamp,
-            frame_id: scene.header.frame_id.clone(),
-            agents,
-            static_objects: Vec::new(),
             model: Some(ros2.model.clone()),
             options: PredictOptions {
                 modes: Some(ros2.paths),
                 seed: ros2.seed,
                 ..PredictOptions::default()
             },
+            ..Observation::new(seq, stamp, scene.header.frame_id.clone(), agents)
         };
         let taken = Taken {
             ignored: scene.ignored,

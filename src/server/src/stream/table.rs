@@ -304,29 +304,15 @@ impl StreamTable {
 mod tests {
     use std::time::Duration;
 
-    use neurosym_proto::{ErrorCode, ObservedAgent, PROTOCOL_VERSION, PredictOptions};
+    use neurosym_proto::{ErrorCode, ObservedAgent};
 
     use super::*;
 
     fn frame(seq: u64, stamp: f64, agents: &[(&str, f64)]) -> Observation {
-        Observation {
-            version: PROTOCOL_VERSION,
-            seq,
-            stamp,
-            frame_id: "map".into(),
-            agents: agents
-                .iter()
-                .map(|&(id, x)| ObservedAgent {
-                    id: id.into(),
-                    kind: AgentKind::Pedestrian,
-                    x,
-                    y: 0.0,
-                })
-                .collect(),
-            static_objects: Vec::new(),
-            model: None,
-            options: PredictOptions::default(),
-        }
+        let agents = agents
+            .iter()
+            .map(|&(id, x)| ObservedAgent::pedestrian(id, x, 0.0));
+        Observation::new(seq, stamp, "map", agents.collect())
     }
 
     fn table(tweak: impl FnOnce(&mut StreamConfig)) -> StreamTable {
