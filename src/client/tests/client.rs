@@ -208,12 +208,7 @@ impl FakeReplica {
 
 async fn fake_replica(zid: &str, mode: Fake) -> anyhow::Result<FakeReplica> {
     let endpoint = support::free_endpoint()?;
-    let session = within(
-        "the fake's session",
-        zenoh::open(peer_config(&[&endpoint], &[])?),
-    )
-    .await?
-    .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let session = support::listening_session(&endpoint).await?;
     let hits = Arc::new(AtomicUsize::new(0));
     let held: Arc<Mutex<Vec<Query>>> = Arc::default();
     if mode != Fake::Vanished {
@@ -369,14 +364,8 @@ async fn a_predict_waits_for_vanished_replicas_to_come_back() -> TestResult {
     // sent while none is known: it must wait for the replica to come back, not fail at once.
     let endpoint = support::free_endpoint()?;
     let first = start_cv_server_on(&endpoint).await?;
-    let mut config = peer_config(&[], &[&endpoint])?;
     // Reconnect to the endpoint quickly once the new server listens there.
-    config
-        .insert_json5(
-            "connect/retry",
-            r#"{ period_init_ms: 100, period_max_ms: 200, period_increase_factor: 1 }"#,
-        )
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let config = support::reconnecting_config(&endpoint)?;
     let opts = ClientOptions {
         timeout: Duration::from_secs(5),
         ..ClientOptions::default()

@@ -12,7 +12,7 @@ use neurosym_client::load::driver::{Drive, Plan};
 use neurosym_client::load::scene::synthetic_scenes;
 use neurosym_client::load::{LoadConfig, run_load};
 use neurosym_proto::keys;
-use support::{client_for, peer_config, start_cv_server, within};
+use support::{client_for, start_cv_server, within};
 use zenoh::query::Query;
 
 type TestResult = anyhow::Result<()>;
@@ -90,12 +90,7 @@ async fn a_stalled_replica_shows_up_as_timeouts() -> TestResult {
     support::init_logs();
     // A "replica" that takes every query and never answers it.
     let endpoint = support::free_endpoint()?;
-    let session = within(
-        "the fake's session",
-        zenoh::open(peer_config(&[&endpoint], &[])?),
-    )
-    .await?
-    .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let session = support::listening_session(&endpoint).await?;
     let held = std::sync::Arc::new(std::sync::Mutex::new(Vec::<Query>::new()));
     let keep = held.clone();
     session

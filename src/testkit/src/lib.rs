@@ -89,6 +89,19 @@ pub fn peer_config(listen: &[&str], connect: &[&str]) -> anyhow::Result<zenoh::C
     Ok(c)
 }
 
+/// [`peer_config`] that connects to `endpoint` only, retrying every 100–200 ms: a session that
+/// is back quickly once a restarted server listens there again.
+pub fn reconnecting_config(endpoint: &str) -> anyhow::Result<zenoh::Config> {
+    let mut config = peer_config(&[], &[endpoint])?;
+    config
+        .insert_json5(
+            "connect/retry",
+            r#"{ period_init_ms: 100, period_max_ms: 200, period_increase_factor: 1 }"#,
+        )
+        .map_err(|e| anyhow!("{e}"))?;
+    Ok(config)
+}
+
 /// A running server and a client session connected to it.
 pub struct TestServer {
     /// The server's endpoint, `tcp/127.0.0.1:<port>`.
@@ -353,23 +366,22 @@ impl Drop for TestServer {
 /// Decodes a predict reply in `codec`, checking the reply's encoding.
 pub fn decode_reply(reply: RawReply, codec: Codec) -> anyhow::Result<Result<Forecast, ErrorReply>> {
     let limits = DecodeLimits::new(64 << 20);
+    let check = |what: &str, encoding: &str| -> anyhow::Result<()> {
+        if encoding != codec.encoding() {
+            bail!(
+                "{what} came back in {encoding}, expected {}",
+                codec.encoding()
+            );
+        }
+        Ok(())
+    };
     match reply {
         Ok((bytes, encoding)) => {
-            if encoding != codec.encoding() {
-                bail!(
-                    "forecast came back in {encoding}, expected {}",
-                    codec.encoding()
-                );
-            }
+            check("forecast", &encoding)?;
             Ok(Ok(codec.decode(&bytes, &limits)?))
         }
         Err((bytes, encoding)) => {
-            if encoding != codec.encoding() {
-                bail!(
-                    "error reply came back in {encoding}, expected {}",
-                    codec.encoding()
-                );
-            }
+            check("error reply", &encoding)?;
             Ok(Err(codec.decode(&bytes, &limits)?))
         }
     }

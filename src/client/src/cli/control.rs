@@ -143,13 +143,25 @@ fn write_window(w: &StatsWindow, mut out: impl Write) -> io::Result<()> {
         r.ok,
         w.batches
     )?;
+    let latencies = [&w.latency_us, &w.queue_us, &w.inference_us];
+    write_outcomes(&mut out, "    ", r, latencies)
+}
+
+/// A block's error outcomes (when there are any), then its latency, queue and inference
+/// summaries, a line each, indented by `indent`.
+fn write_outcomes(
+    out: &mut impl Write,
+    indent: &str,
+    r: &OutcomeCounts,
+    [latency, queue, inference]: [&LatencySummary; 3],
+) -> io::Result<()> {
     let errors = errors(r);
     if !errors.is_empty() {
-        writeln!(out, "    errors: {}", errors.join(", "))?;
+        writeln!(out, "{indent}errors: {}", errors.join(", "))?;
     }
-    writeln!(out, "    latency   {}", summary(&w.latency_us))?;
-    writeln!(out, "    queue     {}", summary(&w.queue_us))?;
-    writeln!(out, "    inference {}", summary(&w.inference_us))
+    writeln!(out, "{indent}latency   {}", summary(latency))?;
+    writeln!(out, "{indent}queue     {}", summary(queue))?;
+    writeln!(out, "{indent}inference {}", summary(inference))
 }
 
 /// Writes replica stats, a few lines per replica: since start, then the last minute.
@@ -178,13 +190,8 @@ pub fn write_stats(replicas: &[Stats], mut out: impl Write) -> io::Result<()> {
             s.batches,
             mean_batch
         )?;
-        let errors = errors(r);
-        if !errors.is_empty() {
-            writeln!(out, "  errors: {}", errors.join(", "))?;
-        }
-        writeln!(out, "  latency   {}", summary(&s.latency_us))?;
-        writeln!(out, "  queue     {}", summary(&s.queue_us))?;
-        writeln!(out, "  inference {}", summary(&s.inference_us))?;
+        let latencies = [&s.latency_us, &s.queue_us, &s.inference_us];
+        write_outcomes(&mut out, "  ", r, latencies)?;
         write_interfaces(s, &mut out)?;
         if let Some(w) = &s.window {
             write_window(w, &mut out)?;

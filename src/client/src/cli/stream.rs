@@ -11,7 +11,7 @@ use std::time::Duration;
 use anyhow::Context;
 use clap::Args;
 use neurosym_core::dataset::{Row, read_eth_ucy};
-use neurosym_proto::{AgentKind, Observation, ObservedAgent, PROTOCOL_VERSION, PredictOptions};
+use neurosym_proto::{Observation, ObservedAgent, PredictOptions};
 
 use super::forecast_flags::ForecastFlags;
 use super::online::{OnlineArgs, OutputFormat};
@@ -72,26 +72,19 @@ pub fn replay_frames(
 ) -> Vec<Observation> {
     let mut frames: BTreeMap<i64, Vec<ObservedAgent>> = BTreeMap::new();
     for row in rows.iter().filter(|r| start.is_none_or(|s| r.frame >= s)) {
-        frames.entry(row.frame).or_default().push(ObservedAgent {
-            id: row.ped.to_string(),
-            kind: AgentKind::Pedestrian,
-            x: row.x,
-            y: row.y,
-        });
+        frames
+            .entry(row.frame)
+            .or_default()
+            .push(ObservedAgent::pedestrian(row.ped.to_string(), row.x, row.y));
     }
     frames
         .into_iter()
         .take(count.unwrap_or(usize::MAX))
         .enumerate()
         .map(|(seq, (frame, agents))| Observation {
-            version: PROTOCOL_VERSION,
-            seq: seq as u64,
-            stamp: frame as f64 / fps,
-            frame_id: "world".into(),
-            agents,
-            static_objects: Vec::new(),
             model: Some(model.to_string()),
             options: options.clone(),
+            ..Observation::new(seq as u64, frame as f64 / fps, "world", agents)
         })
         .collect()
 }

@@ -14,8 +14,8 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, bail};
 use neurosym_client::{Client, ClientOptions};
 pub use neurosym_testkit::{
-    WAIT, eventually, free_endpoint, init_logs, peer_config, start_cv_server, start_cv_server_on,
-    within,
+    WAIT, eventually, free_endpoint, init_logs, peer_config, reconnecting_config, start_cv_server,
+    start_cv_server_on, within,
 };
 
 /// A client connected only to `endpoints`, that has discovered `replicas` replicas.
@@ -34,6 +34,16 @@ pub async fn client_for(
         bail!("discovered {found} of {replicas} replicas");
     }
     Ok(client)
+}
+
+/// A session listening on `endpoint` only, connected to nothing (a fake replica's).
+pub async fn listening_session(endpoint: &str) -> anyhow::Result<zenoh::Session> {
+    within(
+        "the fake's session",
+        zenoh::open(peer_config(&[endpoint], &[])?),
+    )
+    .await?
+    .map_err(|e| anyhow::anyhow!("{e}"))
 }
 
 /// The repository root (for `examples/`).
