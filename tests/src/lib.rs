@@ -26,6 +26,18 @@ fn reference(name: &str) -> PathBuf {
     data_root(None).join(SGAN_RELEASED_DIR).join(name)
 }
 
+/// A server of the released SGAN-20VP-20 as `zara1` ([`sgan_pooling_file`]) in a temporary
+/// models folder (returned with it), on the test configuration as `tweak` changes it.
+pub async fn sgan_server(
+    tweak: impl FnOnce(&mut neurosym_server::ServeConfig),
+) -> anyhow::Result<(TestServer, tempfile::TempDir)> {
+    let dir = tempfile::tempdir()?;
+    install_reference(dir.path(), "zara1", &sgan_pooling_file())?;
+    let mut cfg = test_config(dir.path());
+    tweak(&mut cfg);
+    Ok((start_server(cfg).await?, dir))
+}
+
 /// Writes `bytes` as `dir/<name>.safetensors` the way the trainer does: a `.tmp` file, then a
 /// rename, so the server never sees half a file.
 pub fn install_model(dir: &Path, name: &str, bytes: &[u8]) -> anyhow::Result<()> {

@@ -3,10 +3,7 @@
 
 use std::num::NonZeroUsize;
 
-use neurosym_e2e::{
-    crowd_with, install_reference, sgan_pooling_file, start_cv_server, start_server, test_config,
-    within,
-};
+use neurosym_e2e::{crowd_with, sgan_server, start_cv_server, within};
 use neurosym_proto::{Codec, ErrorCode};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -35,12 +32,12 @@ async fn a_request_past_its_deadline_is_not_forwarded() -> anyhow::Result<()> {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn requests_that_expire_in_the_queue_are_answered_without_running() -> anyhow::Result<()> {
-    let dir = tempfile::tempdir()?;
-    install_reference(dir.path(), "zara1", &sgan_pooling_file())?;
-    let mut cfg = test_config(dir.path());
-    cfg.workers = NonZeroUsize::new(1).expect("not zero");
-    cfg.max_batch = NonZeroUsize::new(1).expect("not zero");
-    let server = std::sync::Arc::new(start_server(cfg).await?);
+    let (server, _dir) = sgan_server(|cfg| {
+        cfg.workers = NonZeroUsize::new(1).expect("not zero");
+        cfg.max_batch = NonZeroUsize::new(1).expect("not zero");
+    })
+    .await?;
+    let server = std::sync::Arc::new(server);
     const BURST: usize = 32;
     let mut tasks = tokio::task::JoinSet::new();
     for i in 0..BURST {

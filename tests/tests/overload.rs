@@ -3,20 +3,18 @@
 
 use std::num::NonZeroUsize;
 
-use neurosym_e2e::{
-    crowd_with, install_reference, sgan_pooling_file, start_server, test_config, within,
-};
+use neurosym_e2e::{crowd_with, sgan_server, within};
 use neurosym_proto::{Codec, ErrorCode};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_burst_over_a_tiny_queue_is_partly_refused_and_fully_answered() -> anyhow::Result<()> {
-    let dir = tempfile::tempdir()?;
-    install_reference(dir.path(), "zara1", &sgan_pooling_file())?;
-    let mut cfg = test_config(dir.path());
-    cfg.workers = NonZeroUsize::new(1).expect("not zero");
-    cfg.queue_capacity = NonZeroUsize::new(2).expect("not zero");
-    cfg.max_batch = NonZeroUsize::new(1).expect("not zero");
-    let server = std::sync::Arc::new(start_server(cfg).await?);
+    let (server, _dir) = sgan_server(|cfg| {
+        cfg.workers = NonZeroUsize::new(1).expect("not zero");
+        cfg.queue_capacity = NonZeroUsize::new(2).expect("not zero");
+        cfg.max_batch = NonZeroUsize::new(1).expect("not zero");
+    })
+    .await?;
+    let server = std::sync::Arc::new(server);
 
     const BURST: usize = 48;
     let mut tasks = tokio::task::JoinSet::new();

@@ -3,23 +3,10 @@
 
 use std::time::Duration;
 
-use neurosym_e2e::{
-    TestServer, crowd, crowd_with, install_reference, sgan_pooling_file, start_server, test_config,
-    walker, within,
-};
+use neurosym_e2e::{crowd, crowd_with, sgan_server, start_server, test_config, walker, within};
 use neurosym_proto::{Codec, Forecast, Horizon, Snapshot, keys, warning_codes};
 
 type TestResult = anyhow::Result<()>;
-
-async fn sgan_server(
-    tweak: impl FnOnce(&mut neurosym_server::ServeConfig),
-) -> anyhow::Result<(TestServer, tempfile::TempDir)> {
-    let dir = tempfile::tempdir()?;
-    install_reference(dir.path(), "zara1", &sgan_pooling_file())?;
-    let mut cfg = test_config(dir.path());
-    tweak(&mut cfg);
-    Ok((start_server(cfg).await?, dir))
-}
 
 fn ok(reply: Result<Forecast, neurosym_proto::ErrorReply>) -> anyhow::Result<Forecast> {
     reply.map_err(|e| anyhow::anyhow!("expected a forecast, got {e}"))

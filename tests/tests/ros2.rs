@@ -6,10 +6,7 @@ use std::collections::HashMap;
 
 use neurosym_client::cli::stream::replay_frames;
 use neurosym_e2e::python::{ensure_modules, python};
-use neurosym_e2e::{
-    TestServer, install_reference, replay_tracks, sgan_pooling_file, start_server, test_config,
-    within, zara1_test_rows,
-};
+use neurosym_e2e::{TestServer, replay_tracks, sgan_server, test_config, within, zara1_test_rows};
 use neurosym_proto::{Codec, Forecast, Observation, Snapshot};
 use neurosym_ros2::RosType;
 use neurosym_ros2::msg::builtin::Time;
@@ -48,15 +45,14 @@ async fn client(server: &TestServer, args: &[&str]) -> anyhow::Result<(Vec<Value
 async fn ros2_server(
     tweak: impl FnOnce(&mut ServeConfig),
 ) -> anyhow::Result<(TestServer, tempfile::TempDir)> {
-    let dir = tempfile::tempdir()?;
-    install_reference(dir.path(), "zara1", &sgan_pooling_file())?;
-    let mut cfg = test_config(dir.path());
-    cfg.ros2.enabled = true;
-    cfg.ros2.model = "zara1".into();
-    cfg.ros2.paths = 3;
-    cfg.ros2.seed = Some(7);
-    tweak(&mut cfg);
-    Ok((start_server(cfg).await?, dir))
+    sgan_server(|cfg| {
+        cfg.ros2.enabled = true;
+        cfg.ros2.model = "zara1".into();
+        cfg.ros2.paths = 3;
+        cfg.ros2.seed = Some(7);
+        tweak(cfg);
+    })
+    .await
 }
 
 /// A message stamp as the server reads it back: nanoseconds on the wire.

@@ -3,19 +3,16 @@
 
 use std::num::NonZeroUsize;
 
-use neurosym_e2e::{
-    crowd_with, eventually, install_reference, sgan_pooling_file, start_server, test_config, within,
-};
+use neurosym_e2e::{crowd_with, eventually, sgan_server, within};
 use neurosym_proto::Codec;
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn shutdown_answers_every_accepted_query() -> anyhow::Result<()> {
-    let dir = tempfile::tempdir()?;
-    install_reference(dir.path(), "zara1", &sgan_pooling_file())?;
-    let mut cfg = test_config(dir.path());
-    cfg.workers = NonZeroUsize::new(1).expect("not zero");
-    cfg.max_batch = NonZeroUsize::new(1).expect("not zero");
-    let mut server = start_server(cfg).await?;
+    let (mut server, _dir) = sgan_server(|cfg| {
+        cfg.workers = NonZeroUsize::new(1).expect("not zero");
+        cfg.max_batch = NonZeroUsize::new(1).expect("not zero");
+    })
+    .await?;
 
     // Heavy enough that the queue cannot drain before every query is in: 24 scenes of 128 agents
     // (tens of ms each on the fast inference path, one worker).

@@ -8,14 +8,13 @@ use std::time::Duration;
 use neurosym_client::cli::stream::replay_frames;
 use neurosym_client::{Client, ClientOptions, StreamEvent, StreamHandle};
 use neurosym_e2e::{
-    TestServer, eventually, install_reference, library_client, peer_config, replay_tracks,
-    sgan_pooling_file, start_cv_server_on, start_server, test_config, within, zara1_test_rows,
+    eventually, library_client, peer_config, reconnecting_config, replay_tracks, sgan_server,
+    start_cv_server_on, start_server, test_config, within, zara1_test_rows,
 };
 use neurosym_proto::{
-    Codec, ErrorCode, ErrorReply, Forecast, Observation, ObservedAgent, PROTOCOL_VERSION,
-    PredictOptions, Snapshot, warning_codes,
+    Codec, ErrorCode, ErrorReply, Forecast, Observation, ObservedAgent, PredictOptions, Snapshot,
+    warning_codes,
 };
-use neurosym_server::ServeConfig;
 
 type TestResult = anyhow::Result<()>;
 
@@ -41,16 +40,6 @@ async fn next_forecast(stream: &StreamHandle) -> anyhow::Result<Forecast> {
         StreamEvent::Forecast(f) => Ok(*f),
         StreamEvent::Error(e) => anyhow::bail!("expected a forecast, got {e}"),
     }
-}
-
-async fn sgan_server(
-    tweak: impl FnOnce(&mut ServeConfig),
-) -> anyhow::Result<(TestServer, tempfile::TempDir)> {
-    let dir = tempfile::tempdir()?;
-    install_reference(dir.path(), "zara1", &sgan_pooling_file())?;
-    let mut cfg = test_config(dir.path());
-    tweak(&mut cfg);
-    Ok((start_server(cfg).await?, dir))
 }
 
 /// The predict snapshot of frame `i`'s window: every agent of the frame with all its points of
@@ -135,26 +124,16 @@ async fn a_replayed_test_sequence_gets_the_forecasts_of_its_windows() -> TestRes
 }
 
 fn frame(seq: u64, stamp: f64, agents: &[(&str, f64)]) -> Observation {
+    let agents = agents
+        .iter()
+        .map(|&(id, x)| ObservedAgent::pedestrian(id, x, 0.0));
     Observation {
-        version: PROTOCOL_VERSION,
-        seq,
-        stamp,
-        frame_id: "map".into(),
-        agents: agents
-            .iter()
-            .map(|&(id, x)| ObservedAgent {
-                id: id.into(),
-                kind: Default::default(),
-                x,
-                y: 0.0,
-            })
-            .collect(),
-        static_objects: Vec::new(),
         model: Some("cv".into()),
         options: PredictOptions {
             samples: Some(1),
             ..PredictOptions::default()
         },
+        ..Observation::new(seq, stamp, "map", agents.collect())
     }
 }
 
@@ -272,13 +251,7 @@ async fn a_flood_is_bounded_and_every_frame_is_accounted_for() -> TestResult {
 async fn a_stream_survives_a_server_restart_with_a_clean_history() -> TestResult {
     let endpoint = neurosym_e2e::free_endpoint()?;
     let first = start_cv_server_on(&endpoint).await?;
-    let mut config = peer_config(&[], &[&endpoint])?;
-    config
-        .insert_json5(
-            "connect/retry",
-            r#"{ period_init_ms: 100, period_max_ms: 200, period_increase_factor: 1 }"#,
-        )
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let config = reconnecting_config(&endpoint)?;
     let opts = ClientOptions {
         discovery: false,
         ..ClientOptions::default()
