@@ -267,114 +267,39 @@ impl ServeConfig {
     pub fn validate(&self) -> Result<(), ConfigError> {
         let l = &self.limits;
         let r = &self.resample;
-        ConfigError::check(
-            self.poll_interval_ms >= 1,
-            "poll_interval_ms",
-            self.poll_interval_ms,
-            "must be at least 1",
-        )?;
+        ConfigError::at_least_one("poll_interval_ms", self.poll_interval_ms)?;
         ConfigError::check(
             neurosym_proto::keys::valid_model_name(&self.default_model),
             "default_model",
             &self.default_model,
             "must be a model name (one key chunk without / * $ ? #)",
         )?;
-        ConfigError::check(
-            self.default_samples >= 1,
-            "default_samples",
-            self.default_samples,
-            "must be at least 1",
-        )?;
+        ConfigError::at_least_one("default_samples", self.default_samples)?;
         ConfigError::check(
             self.default_samples <= l.max_samples,
             "default_samples",
             self.default_samples,
             "must not exceed limits.max_samples",
         )?;
-        ConfigError::check(
-            l.max_payload_bytes >= 1,
-            "limits.max_payload_bytes",
-            l.max_payload_bytes,
-            "must be at least 1",
-        )?;
-        ConfigError::check(
-            l.max_agents >= 1,
-            "limits.max_agents",
-            l.max_agents,
-            "must be at least 1",
-        )?;
-        ConfigError::check(
-            l.max_history_points >= 1,
-            "limits.max_history_points",
-            l.max_history_points,
-            "must be at least 1",
-        )?;
-        ConfigError::check(
-            l.max_samples >= 1,
-            "limits.max_samples",
-            l.max_samples,
-            "must be at least 1",
-        )?;
-        ConfigError::check(
-            l.max_modes >= 1,
-            "limits.max_modes",
-            l.max_modes,
-            "must be at least 1",
-        )?;
-        ConfigError::check(
-            self.modes.draws >= 1,
-            "modes.draws",
-            self.modes.draws,
-            "must be at least 1",
-        )?;
-        ConfigError::check(
-            l.max_horizon_steps >= 1,
-            "limits.max_horizon_steps",
-            l.max_horizon_steps,
-            "must be at least 1",
-        )?;
-        ConfigError::check(
-            r.max_staleness.is_finite() && r.max_staleness >= 0.0,
-            "resample.max_staleness",
-            r.max_staleness,
-            "must be a finite number >= 0",
-        )?;
-        ConfigError::check(
-            r.future_tolerance.is_finite() && r.future_tolerance >= 0.0,
-            "resample.future_tolerance",
-            r.future_tolerance,
-            "must be a finite number >= 0",
-        )?;
-        ConfigError::check(
-            self.cv.time_step.is_finite() && self.cv.time_step > 0.0,
-            "cv.time_step",
-            self.cv.time_step,
-            "must be a finite number > 0",
-        )?;
+        ConfigError::at_least_one("limits.max_payload_bytes", l.max_payload_bytes)?;
+        ConfigError::at_least_one("limits.max_agents", l.max_agents)?;
+        ConfigError::at_least_one("limits.max_history_points", l.max_history_points)?;
+        ConfigError::at_least_one("limits.max_samples", l.max_samples)?;
+        ConfigError::at_least_one("limits.max_modes", l.max_modes)?;
+        ConfigError::at_least_one("modes.draws", self.modes.draws)?;
+        ConfigError::at_least_one("limits.max_horizon_steps", l.max_horizon_steps)?;
+        ConfigError::non_negative("resample.max_staleness", r.max_staleness)?;
+        ConfigError::non_negative("resample.future_tolerance", r.future_tolerance)?;
+        ConfigError::positive("cv.time_step", self.cv.time_step)?;
         ConfigError::check(
             self.cv.obs_len >= 2,
             "cv.obs_len",
             self.cv.obs_len,
             "must be at least 2",
         )?;
-        ConfigError::check(
-            self.cv.horizon >= 1,
-            "cv.horizon",
-            self.cv.horizon,
-            "must be at least 1",
-        )?;
-        ConfigError::check(
-            self.cv.angle_std_deg.is_finite() && self.cv.angle_std_deg >= 0.0,
-            "cv.angle_std_deg",
-            self.cv.angle_std_deg,
-            "must be a finite number >= 0",
-        )?;
-        ConfigError::check(
-            self.cv.speed_std.is_finite() && self.cv.speed_std >= 0.0,
-            "cv.speed_std",
-            self.cv.speed_std,
-            "must be a finite number >= 0",
-        )?;
+        ConfigError::at_least_one("cv.horizon", self.cv.horizon)?;
+        ConfigError::non_negative("cv.angle_std_deg", self.cv.angle_std_deg)?;
+        ConfigError::non_negative("cv.speed_std", self.cv.speed_std)?;
         self.stream.validate()?;
         self.ros2.validate()
     }

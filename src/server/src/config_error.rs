@@ -57,4 +57,25 @@ impl ConfigError {
             Err(Self::invalid(key, value, reason))
         }
     }
+
+    /// [`ConfigError::check`] that `value` is at least 1.
+    pub fn at_least_one<T: PartialOrd + From<u8> + ToString>(
+        key: &'static str,
+        value: T,
+    ) -> Result<(), Self> {
+        let ok = value >= T::from(1);
+        Self::check(ok, key, value, "must be at least 1")
+    }
+
+    /// [`ConfigError::check`] that `value` is a finite number > 0.
+    pub fn positive(key: &'static str, value: f64) -> Result<(), Self> {
+        let ok = value.is_finite() && value > 0.0;
+        Self::check(ok, key, value, "must be a finite number > 0")
+    }
+
+    /// [`ConfigError::check`] that `value` is a finite number >= 0.
+    pub fn non_negative(key: &'static str, value: f64) -> Result<(), Self> {
+        let ok = value.is_finite() && value >= 0.0;
+        Self::check(ok, key, value, "must be a finite number >= 0")
+    }
 }

@@ -64,18 +64,7 @@ pub fn validate(s: &Snapshot, limits: &Limits) -> Result<(), ServeError> {
     }
     let mut ids = HashSet::with_capacity(s.agents.len());
     for (index, agent) in s.agents.iter().enumerate() {
-        if agent.id.is_empty() {
-            return Err(ServeError::EmptyId {
-                what: "agents",
-                index,
-            });
-        }
-        if !ids.insert(agent.id.as_str()) {
-            return Err(ServeError::DuplicateId {
-                what: "agents",
-                id: agent.id.clone(),
-            });
-        }
+        new_id("agents", index, &agent.id, &mut ids)?;
         if agent.history.len() > limits.max_history_points {
             return Err(limit(
                 format!(
@@ -94,18 +83,7 @@ pub fn validate(s: &Snapshot, limits: &Limits) -> Result<(), ServeError> {
     }
     let mut object_ids = HashSet::with_capacity(s.static_objects.len());
     for (index, object) in s.static_objects.iter().enumerate() {
-        if object.id.is_empty() {
-            return Err(ServeError::EmptyId {
-                what: "static_objects",
-                index,
-            });
-        }
-        if !object_ids.insert(object.id.as_str()) {
-            return Err(ServeError::DuplicateId {
-                what: "static_objects",
-                id: object.id.clone(),
-            });
-        }
+        new_id("static_objects", index, &object.id, &mut object_ids)?;
         finite(|| format!("static_objects[{index}].x"), object.x)?;
         finite(|| format!("static_objects[{index}].y"), object.y)?;
     }
@@ -118,6 +96,25 @@ pub fn validate(s: &Snapshot, limits: &Limits) -> Result<(), ServeError> {
     )?;
     count_option("options.modes", o.modes, "max_modes", limits.max_modes)?;
     count_option("options.draws", o.draws, "max_samples", limits.max_samples)
+}
+
+/// The id of `what[index]`: not empty, and not one of `seen` (which it then joins).
+fn new_id<'a>(
+    what: &'static str,
+    index: usize,
+    id: &'a str,
+    seen: &mut HashSet<&'a str>,
+) -> Result<(), ServeError> {
+    if id.is_empty() {
+        return Err(ServeError::EmptyId { what, index });
+    }
+    if !seen.insert(id) {
+        return Err(ServeError::DuplicateId {
+            what,
+            id: id.to_owned(),
+        });
+    }
+    Ok(())
 }
 
 /// A count option (`option`, for example `options.samples`): absent, or in 1..=`max` (the

@@ -205,31 +205,11 @@ impl Ros2Config {
                 "must be a model name",
             ));
         }
-        let positive = |key, v: f64| {
-            ConfigError::check(
-                v.is_finite() && v > 0.0,
-                key,
-                v,
-                "must be a finite number > 0",
-            )
-        };
-        positive("ros2.jump_distance_m", self.jump_distance_m)?;
-        positive("ros2.marker_lifetime_s", self.marker_lifetime_s)?;
-        positive("ros2.log_interval_s", self.log_interval_s)?;
-        let interval = self.forecast_interval_s;
-        ConfigError::check(
-            interval.is_finite() && interval >= 0.0,
-            "ros2.forecast_interval_s",
-            interval,
-            "must be a finite number >= 0",
-        )?;
-        ConfigError::check(
-            self.qos.depth >= 1,
-            "ros2.qos.depth",
-            self.qos.depth,
-            "must be at least 1",
-        )?;
-        Ok(())
+        ConfigError::positive("ros2.jump_distance_m", self.jump_distance_m)?;
+        ConfigError::positive("ros2.marker_lifetime_s", self.marker_lifetime_s)?;
+        ConfigError::positive("ros2.log_interval_s", self.log_interval_s)?;
+        ConfigError::non_negative("ros2.forecast_interval_s", self.forecast_interval_s)?;
+        ConfigError::at_least_one("ros2.qos.depth", self.qos.depth)
     }
 }
 

@@ -59,30 +59,14 @@ impl Default for StreamConfig {
 impl StreamConfig {
     /// Checks every value's domain.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let positive = |key, value: f64| {
-            ConfigError::check(
-                value.is_finite() && value > 0.0,
-                key,
-                value,
-                "must be a finite number > 0",
-            )
-        };
-        let at_least_one =
-            |key, value: usize| ConfigError::check(value >= 1, key, value, "must be at least 1");
-        at_least_one("stream.max_streams", self.max_streams)?;
-        at_least_one("stream.max_agents", self.max_agents)?;
-        at_least_one("stream.max_memory_bytes", self.max_memory_bytes)?;
-        at_least_one("stream.max_points_per_agent", self.max_points_per_agent)?;
-        positive("stream.history_s", self.history_s)?;
-        positive("stream.agent_timeout_s", self.agent_timeout_s)?;
-        positive("stream.idle_timeout_s", self.idle_timeout_s)?;
-        let interval = self.forecast_interval_s;
-        ConfigError::check(
-            interval.is_finite() && interval >= 0.0,
-            "stream.forecast_interval_s",
-            interval,
-            "must be a finite number >= 0",
-        )
+        ConfigError::at_least_one("stream.max_streams", self.max_streams)?;
+        ConfigError::at_least_one("stream.max_agents", self.max_agents)?;
+        ConfigError::at_least_one("stream.max_memory_bytes", self.max_memory_bytes)?;
+        ConfigError::at_least_one("stream.max_points_per_agent", self.max_points_per_agent)?;
+        ConfigError::positive("stream.history_s", self.history_s)?;
+        ConfigError::positive("stream.agent_timeout_s", self.agent_timeout_s)?;
+        ConfigError::positive("stream.idle_timeout_s", self.idle_timeout_s)?;
+        ConfigError::non_negative("stream.forecast_interval_s", self.forecast_interval_s)
     }
 }
 
