@@ -39,14 +39,15 @@ for s in range(3):
 for s in range(3):
     rows.append((f"new recipe (λ = 2, café ×4), seed {s}",
                  f"runs/ood/{{scene}}_{{pred}}_l2_nogate_c4_s{s}.safetensors", 20, []))
-# The shipped defaults' own budget (models/default.safetensors, default-8: 4,000 iterations);
-# rows appear once all five scenes of a seed are trained.
+# The budget the defaults had until session 16 (4,000 iterations); rows appear once all five
+# scenes of a seed are trained.
 for s in range(3):
-    rows.append((f"shipped recipe (λ = 2, café ×4, 4,000 iterations), seed {s}",
+    rows.append((f"λ = 2, café ×4, 4,000 iterations (the default until session 16), seed {s}",
                  f"runs/ood/{{scene}}_{{pred}}_l2_nogate_c4_4000_s{s}.safetensors", 20, []))
-# The budget chosen on val in session 14 (8,000 iterations), for the next default.
+# The budget chosen on val in session 14 (8,000 iterations): models/default.safetensors and
+# default-8 since session 16.
 for s in range(3):
-    rows.append((f"λ = 2, café ×4, 8,000 iterations, seed {s}",
+    rows.append((f"shipped recipe (λ = 2, café ×4, 8,000 iterations), seed {s}",
                  f"runs/ood/{{scene}}_{{pred}}_l2_nogate_c4_8000_s{s}.safetensors", 20, []))
 
 done = {}
