@@ -2,8 +2,8 @@
 """The soak's resource series as a picture (docs/img/soak.png): RSS, open fds, threads, zenoh
 sessions and the streams held, one panel each, one line per process (the router and the two
 replicas), against the minutes of load, from the CSV scripts/soak.sh wrote (SOAK_DIR/soak.csv).
-The warm-up (10 % of the run unless --warmup says) is shaded; the model swaps (swaps.csv next to
-the CSV) are dotted lines; the sample taken after the load, once the clients had gone and the
+The warm-up (soak.sh's: 10 % of the run or its first four swaps, unless --warmup says) is
+shaded; the model swaps (swaps.csv next to the CSV) are dotted lines; the sample taken after the load, once the clients had gone and the
 streams idled out, is drawn as a marker at its own time. Needs matplotlib
 (`python3 -m pip install --user matplotlib`).
 
@@ -50,13 +50,15 @@ def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("csv")
     p.add_argument("png")
-    p.add_argument("--warmup", type=float, help="warm-up seconds (default: 10 %% of the run)")
+    p.add_argument("--warmup", type=float, help="warm-up seconds (default: soak.sh's, 10 %% of the run or four swaps)")
     p.add_argument("--title", default="soak: zenohd + 2 replicas on loopback, 50 % of capacity open loop")
     args = p.parse_args()
     series = load(args.csv)
     t_end = max(t for phases in series.values() for t, _ in phases.get("load", []))
-    warmup = args.warmup if args.warmup is not None else t_end / 10
     swap_ts = swaps(args.csv)
+    # scripts/soak.sh's default: 10 % of the run or its first four swaps, whichever is longer
+    fourth = swap_ts[3] if len(swap_ts) >= 4 else 0
+    warmup = args.warmup if args.warmup is not None else max(t_end / 10, fourth)
     fig, axes = plt.subplots(len(PANELS), 1, figsize=(9, 2.1 * len(PANELS)), sharex=True)
     for ax, (col, label, scale) in zip(axes, PANELS):
         for proc, name in PROCS:

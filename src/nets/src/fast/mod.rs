@@ -99,7 +99,7 @@ pub struct FastSganPredictor {
     /// Idle scratch sets; a call takes one (or makes the first) and puts it back, so concurrent
     /// callers (one worker per core) each reuse their own. They are the model's, freed with it:
     /// with one process-wide pool instead, the soak's replicas grew by 11 MiB in 24 minutes
-    /// (1.5 MiB with these; docs/operations.md, "Soak"), the sets a swapped-out model grew
+    /// (1.9 MiB with these; docs/operations.md, "Soak"), the sets a swapped-out model grew
     /// (SGAN-20VP-20's larger pooling) staying behind.
     scratch: Mutex<Vec<Scratch>>,
 }
