@@ -142,11 +142,12 @@ ENDPOINT=tcp/127.0.0.1:7448 expect fail tcp "plain TCP" "opening the zenoh sessi
 # ROS 2 (docs/ros2.md, "Access"): a robot's tracked people in, predictions back; a planner may not
 # publish tracks. The independent rmw_zenoh node (tests/ros2/rmw_node.py) over the same TLS and
 # credentials; skipped with a message where its Python packages cannot be had.
-robot() { # robot CASE USER: one People message out, its PredictedObjects back (rc 3 if none)
+robot() { # robot CASE USER: one People message out, its PredictedObjects and MarkerArray back
+  # (rc 3 if fewer than both: the two topics' samples may arrive in either order)
   local name="$1" user="$2"
   printf '[{"stamp": 1.0, "frame_id": "map", "type": "people", "objects": [{"id": "p", "x": 1.0, "y": 2.0}]}]' >"$WORK/frames.json"
   ip netns exec "$NS" timeout 40 python3 "$ROOT/tests/ros2/rmw_node.py" run --frames "$WORK/frames.json" \
-    --connect "$ROUTER" --config "$ROOT/deploy/zenoh-client-secure.json5" --expect 1 --linger-s 4 \
+    --connect "$ROUTER" --config "$ROOT/deploy/zenoh-client-secure.json5" --expect 2 --linger-s 4 \
     --settle-s 2 \
     --cfg "transport/link/tls/root_ca_certificate:$(q "$T/ca.pem")" \
     --cfg "transport/link/tls/connect_certificate:$(q "$T/neurosym-client.pem")" \
