@@ -8,7 +8,8 @@
 //! (`neurosym_nets::fast::flops_per_scene`), for both backends, so the two rows compare directly.
 //!
 //! The `crowd` group is the crowd curve of the fast path alone: N ∈ {1, 10, 30, 100, 256, 512}
-//! agents × K = 20 samples and M = 200 draws (the modes' default), SGAN-20VP-20 and the default.
+//! agents × K = 20 samples and M = 200 draws (the modes' default), SGAN-20VP-20 and the default;
+//! from N = 100 also the same scene split over two threads (`predict_batch_wide`, `…/wide2`).
 //!
 //! `RAYON_NUM_THREADS=1 cargo bench -p neurosym-nets --bench predictor`
 
@@ -148,6 +149,20 @@ fn bench_crowd(c: &mut Criterion) {
                 g.bench_with_input(id, &s, |b, s| {
                     b.iter(|| pred.predict(black_box(s), opts).expect("forward"))
                 });
+                if p >= 100 {
+                    // the same scene split over two threads (`predict_batch_wide`)
+                    let id = BenchmarkId::new(format!("{label}/k{samples}/wide2"), p);
+                    g.bench_with_input(id, &s, |b, s| {
+                        let job = [PredictJob {
+                            scene: s,
+                            options: opts,
+                        }];
+                        b.iter(|| {
+                            pred.predict_batch_wide(black_box(&job), 2)
+                                .expect("forward")
+                        })
+                    });
+                }
             }
         }
     }
