@@ -2,15 +2,21 @@
 //! each answering one scene per `predict` call (as the server's workers do), and prints one JSON
 //! line: scenes per second over all threads and per-call latency percentiles.
 //!
-//! `sgan-compare MODEL SCENES.json THREADS SECONDS [fast|candle]`
+//! `sgan-compare MODEL SCENES.json THREADS SECONDS [fast|candle] [sgan|neurosym]`
+//!
+//! With the last argument, the line also gives the fast path's FLOPs per scene of the first scene
+//! (`neurosym_nets::fast::flops_per_scene` for `SganConfig::sgan_20vp_20()` or
+//! `SganConfig::neurosym()`, the configurations of the released SGAN-20VP-20 and of the shipped
+//! default) and the achieved GFLOP/s.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-use neurosym_nets::fast::InferenceBackend;
+use neurosym_nets::fast::{InferenceBackend, flops_per_scene};
 use neurosym_nets::loader::predictor_from_bytes_with;
 use neurosym_nets::predictor::{PredictOptions, PreparedScene};
+use neurosym_nets::sgan::SganConfig;
 
 type Res<T> = Result<T, Box<dyn std::error::Error>>;
 
@@ -18,7 +24,10 @@ fn main() -> Res<()> {
     neurosym_nets::default_single_threaded_math();
     let args: Vec<String> = std::env::args().collect();
     if args.len() < 5 {
-        return Err("usage: sgan-compare MODEL SCENES.json THREADS SECONDS [fast|candle]".into());
+        return Err(
+            "usage: sgan-compare MODEL SCENES.json THREADS SECONDS [fast|candle] [sgan|neurosym]"
+                .into(),
+        );
     }
     let backend: InferenceBackend = args.get(5).map(String::as_str).unwrap_or("fast").parse()?;
     let threads: usize = args[3].parse()?;
@@ -83,16 +92,25 @@ fn main() -> Res<()> {
     let wall = start.elapsed().as_secs_f64();
     lat.sort();
     let pct = |q: f64| lat[((lat.len() - 1) as f64 * q) as usize].as_secs_f64() * 1e6;
-    println!(
-        "{}",
-        serde_json::json!({
-            "backend": format!("{backend:?}").to_lowercase(),
-            "threads": threads,
-            "calls": lat.len(),
-            "scenes_per_s": lat.len() as f64 / wall,
-            "p50_us": pct(0.5),
-            "p99_us": pct(0.99),
-        })
-    );
+    let scenes_per_s = lat.len() as f64 / wall;
+    let mut line = serde_json::json!({
+        "backend": format!("{backend:?}").to_lowercase(),
+        "threads": threads,
+        "calls": lat.len(),
+        "scenes_per_s": scenes_per_s,
+        "p50_us": pct(0.5),
+        "p99_us": pct(0.99),
+    });
+    if let Some(family) = args.get(6) {
+        let cfg = match family.as_str() {
+            "sgan" => SganConfig::sgan_20vp_20(),
+            "neurosym" => SganConfig::neurosym(),
+            other => return Err(format!("unknown configuration {other:?}").into()),
+        };
+        let flops = flops_per_scene(&cfg, scenes[0].num_agents, k).flops as f64;
+        line["mflop_per_scene"] = (flops / 1e6).into();
+        line["gflop_per_s"] = (flops * scenes_per_s / 1e9).into();
+    }
+    println!("{line}");
     Ok(())
 }

@@ -190,6 +190,22 @@ async fn load_without_a_server_fails_clearly() -> TestResult {
     Ok(())
 }
 
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn load_writes_its_scenes_without_a_server() -> TestResult {
+    let dir = tempfile::tempdir()?;
+    let path = dir.path().join("scenes.json");
+    let file = path.to_str().unwrap();
+    let nowhere = support::free_endpoint()?;
+    let scene_args = ["--agents", "7", "--scenes", "3", "--seed", "5"];
+    let args = [&["load"][..], &scene_args, &["--write-scenes", file]].concat();
+    let out = run(&args, &nowhere).await?;
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let written: Vec<neurosym_proto::Snapshot> = serde_json::from_slice(&std::fs::read(&path)?)?;
+    let expected = neurosym_client::load::scene::synthetic_scenes(7, 5, 3);
+    assert_eq!(written, expected);
+    Ok(())
+}
+
 /// Constant velocity by hand: the last observed step, repeated (the oracle for `score`).
 fn cv_rollout(w: &neurosym_core::window::SceneWindow, obs: usize, pred: usize) -> Vec<[f64; 2]> {
     let p = w.num_agents();

@@ -178,6 +178,10 @@ pub struct LoadArgs {
     /// Report format.
     #[arg(long, value_enum, default_value_t = OutputFormat::Table)]
     pub format: OutputFormat,
+    /// Write the run's scenes to FILE (a JSON array of snapshots) and exit without
+    /// connecting: the same scenes for an in-process benchmark.
+    #[arg(long, value_name = "FILE")]
+    pub write_scenes: Option<PathBuf>,
     /// Zenoh session flags (without -e or -c: only tcp/127.0.0.1:7447).
     #[command(flatten)]
     pub zenoh: ZenohArgs,
@@ -317,6 +321,11 @@ pub async fn run_load(client: &Client, cfg: LoadConfig) -> anyhow::Result<Report
 /// the report. Exit code 0 when the run completed, whatever the errors it counted.
 pub async fn run(args: &LoadArgs, mut out: impl Write) -> anyhow::Result<u8> {
     let cfg = args.config()?;
+    if let Some(path) = &args.write_scenes {
+        let json = serde_json::to_vec(&cfg.scenes)?;
+        std::fs::write(path, json).with_context(|| format!("writing {}", path.display()))?;
+        return Ok(0);
+    }
     let zenoh_args = args.zenoh.or_only(DEFAULT_ENDPOINT);
     let zenoh = zenoh::Config::try_from(&zenoh_args).context("building the zenoh configuration")?;
     let client = Client::connect(zenoh, args.client_options()).await?;
