@@ -49,6 +49,12 @@ for s in range(3):
 for s in range(3):
     rows.append((f"shipped recipe (λ = 2, café ×4, 8,000 iterations), seed {s}",
                  f"runs/ood/{{scene}}_{{pred}}_l2_nogate_c4_8000_s{s}.safetensors", 20, []))
+# Session 17: the shipped recipe with the generator's rate decayed (cosine to 1e-5), a tie with
+# the constant rate on val (docs/results.md); rows appear once all five scenes of a seed are trained.
+if a.pred == 12:
+    for s in range(3):
+        rows.append((f"shipped recipe with cosine decay of the rate, seed {s}",
+                     f"runs/ood/{{scene}}_{{pred}}_l2_nogate_c4_8000_cos_s{s}.safetensors", 20, []))
 
 done = {}
 if a.append or a.table_only:
