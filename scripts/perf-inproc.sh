@@ -12,6 +12,7 @@ cd "$(dirname "$0")/.."
 out=$1; rounds=$2
 agents=${AGENTS:-10}; secs=${SECONDS_PER_RUN:-5}
 mkdir -p "$out"
+[ -x /usr/bin/time ] || { echo "perf-inproc: needs GNU time (apt-get install -y time)" >&2; exit 2; }
 cargo build --release -q -p neurosym-server -p neurosym-client
 CARGO_TARGET_DIR=target cargo build --release -q --manifest-path bench/sgan-compare/Cargo.toml
 target/release/neurosym load --agents "$agents" --scenes 64 --write-scenes "$out/snapshots.json"
