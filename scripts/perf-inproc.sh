@@ -25,9 +25,9 @@ json.dump({"samples": 20, "horizon": 12, "obs_len": 8, "scenes": [frames(s) for 
           open(sys.argv[2], "w"))
 PY
 sgan="${NEUROSYM_DATA:-data}/sgan-released/sgan-20vp-20/zara1_12.safetensors"
-pids=$(pgrep -f " train (sgan|darnn) " | tr '\n' ' ' || true)
-[ -n "$pids" ] && kill -STOP $pids
-trap '[ -n "$pids" ] && kill -CONT $pids' EXIT
+. scripts/ab-servers.sh
+trainers_pause
+trap trainers_resume EXIT
 for r in $(seq 1 "$rounds"); do
   target/release/sgan-compare "$sgan" "$out/scenes.json" 2 "$secs" fast sgan > "$out/sgan-r$r.json"
   target/release/sgan-compare models/default.safetensors "$out/scenes.json" 2 "$secs" fast neurosym \

@@ -3,8 +3,8 @@
 sessions and the streams held, one panel each, one line per process (the router and the two
 replicas), against the minutes of load, from the CSV scripts/soak.sh wrote (SOAK_DIR/soak.csv).
 The warm-up (soak.sh's: 10 % of the run or its first four swaps, unless --warmup says) is
-shaded; the model swaps (swaps.csv next to the CSV) are dotted lines; the sample taken after the load, once the clients had gone and the
-streams idled out, is drawn as a marker at its own time. Needs matplotlib
+shaded; the model swaps (swaps.csv next to the CSV) are dotted lines; the sample taken after the
+load, once the clients had gone and the streams idled out, is drawn as a marker at its own time. Needs matplotlib
 (`python3 -m pip install --user matplotlib`).
 
 Usage: scripts/plot-soak.py SOAK_DIR/soak.csv PNG [--warmup SECONDS] [--title TEXT]
@@ -50,7 +50,8 @@ def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("csv")
     p.add_argument("png")
-    p.add_argument("--warmup", type=float, help="warm-up seconds (default: soak.sh's, 10 %% of the run or four swaps)")
+    p.add_argument("--warmup", type=float,
+                   help="warm-up seconds (default: soak.sh's, 10 %% of the run or four swaps)")
     p.add_argument("--title", default="soak: zenohd + 2 replicas on loopback, 50 % of capacity open loop")
     args = p.parse_args()
     series = load(args.csv)
