@@ -271,9 +271,16 @@ record predict "$v" "$n / 10 forecasts by default $VER (4 agents, K = 20, 12 ste
 # three here). The script then starts the pod again, as the kubelet would have restarted the
 # container, and says so; the check still requires the health check's restart to have stopped
 # the container cleanly (exit 0).
-infra_pid="$(podman inspect -f '{{.State.Pid}}' "$(podman pod inspect -f '{{.InfraContainerID}}' "${SERVER_PODS[0]}")")"
-block() { nsenter -t "$infra_pid" -n iptables "$1" INPUT -p tcp --dport 7449 -j DROP; }
+# The rule is set and removed through the server container's own PID, looked up at each call, and
+# removal is retried while the script waits for the replica: CI (stop 36) hit the race with the
+# infra's PID gone after the restart (nsenter could not open it), so the rule stayed in the
+# namespace, which had outlived that process, and the restarted replica failed its probes until
+# the script gave up.
 c0="${SERVER_CTRS[0]}"
+infra_ctr="$(podman pod inspect -f '{{.InfraContainerID}}' "${SERVER_PODS[0]}")"
+infra_pid() { podman inspect -f '{{.State.Pid}}' "$infra_ctr"; }
+infra_pid0="$(infra_pid)"
+block() { nsenter -t "$(podman inspect -f '{{.State.Pid}}' "$c0")" -n iptables "$1" INPUT -p tcp --dport 7449 -j DROP; }
 started="$(podman inspect -f '{{.State.StartedAt}}' "$c0")"
 t_live=$(ms)
 block -I
@@ -294,11 +301,13 @@ if [ "$restarted" = 2 ]; then
   code="$(podman inspect -f '{{.State.ExitCode}}' "$c0")"
   how="stopped by podman's restart (exit code $code), whose start lost the race with the pod's exit policy (pod $(podman pod inspect -f '{{.State}}' "${SERVER_PODS[0]}")): pod started again by the script"
   if [ "$code" = 0 ] && podman pod start "${SERVER_PODS[0]}" >>"$WORK/play.log" 2>&1; then restarted=1; fi
-else
-  block -D || true
 fi
+# unblocked_live: removes the rule from the namespace the server is in now (-D fails where the rule
+# is not there: a new namespace, or removed by an earlier call), then checks both replicas.
+unblocked_live() { block -D 2>/dev/null || true; both_live; }
+[ "$(infra_pid)" = "$infra_pid0" ] || how="$how (the pod's infra container stopped or restarted with it)"
 t_back=$(ms)
-if [ "$restarted" = 1 ] && wait_for "the restarted replica healthy" 60 both_live &&
+if [ "$restarted" = 1 ] && wait_for "the restarted replica healthy" 60 unblocked_live &&
   wait_for "both replicas serve the default again" 30 health_is "$SERVING"; then
   back_s=$(secs_since "$t_back")
   n=$(forecasts 4 after)
