@@ -5,7 +5,8 @@ use std::io::{self, Write};
 
 use clap::Args;
 use neurosym_proto::{
-    Codec, Health, HealthStatus, LatencySummary, ModelList, OutcomeCounts, Stats, StatsWindow,
+    Codec, Health, HealthStatus, LatencySummary, ModelInfo, ModelList, OutcomeCounts, Stats,
+    StatsWindow,
 };
 use serde::Serialize;
 
@@ -39,17 +40,22 @@ fn write_json<T: Serialize>(value: &T, mut out: impl Write) -> io::Result<()> {
 }
 
 /// Writes a model list as a table: one line per model, then what each is for, then the rejected
-/// files.
+/// files. The name and version columns widen to their longest entry (a tuned copy's version, e.g.
+/// `1798093247-s1-noise0.6`, is longer than a trained file's).
 pub fn write_models(list: &ModelList, mut out: impl Write) -> io::Result<()> {
+    let width = |min: usize, len: fn(&ModelInfo) -> usize| {
+        list.models.iter().map(len).max().unwrap_or(0).max(min)
+    };
+    let (nw, vw) = (width(24, |m| m.name.len()), width(12, |m| m.version.len()));
     writeln!(
         out,
-        "{:<24} {:<12} {:<16} {:>4} {:>4} {:>6}  aliases",
+        "{:<nw$} {:<vw$} {:<16} {:>4} {:>4} {:>6}  aliases",
         "model", "version", "architecture", "obs", "pred", "step"
     )?;
     for m in &list.models {
         writeln!(
             out,
-            "{:<24} {:<12} {:<16} {:>4} {:>4} {:>6}  {}",
+            "{:<nw$} {:<vw$} {:<16} {:>4} {:>4} {:>6}  {}",
             m.name,
             m.version,
             m.architecture,
@@ -338,6 +344,37 @@ mod tests {
             "{text}"
         );
         assert!(text.contains("    errors: deadline_exceeded 3"), "{text}");
+        Ok(())
+    }
+
+    #[test]
+    fn model_columns_widen_to_a_long_version() -> io::Result<()> {
+        let model = |name: &str, version: &str| ModelInfo {
+            name: name.into(),
+            version: version.into(),
+            architecture: "neurosym-sgan".into(),
+            file: None,
+            loaded_at: 0.0,
+            obs_len: 8,
+            pred_len: 12,
+            time_step: 0.4,
+            aliases: vec![],
+            manifest: serde_json::Value::Null,
+            purpose: None,
+        };
+        let list = ModelList::new(
+            vec![model("cv", "1"), model("default", "1798093247-s1-noise0.6")],
+            vec![],
+        );
+        let mut out = Vec::new();
+        write_models(&list, &mut out)?;
+        let text = String::from_utf8_lossy(&out);
+        let column = |line: &str| line.find("neurosym-sgan").or(line.find("architecture"));
+        let starts: Vec<_> = text.lines().map(column).collect();
+        assert!(
+            starts.iter().all(|&c| c.is_some() && c == starts[0]),
+            "{text}"
+        );
         Ok(())
     }
 
