@@ -55,6 +55,12 @@ if a.pred == 12:
     for s in range(3):
         rows.append((f"shipped recipe with cosine decay of the rate, seed {s}",
                      f"runs/ood/{{scene}}_{{pred}}_l2_nogate_c4_8000_cos_s{s}.safetensors", 20, []))
+# Session 18: the shipped recipe's models sampling with the noise scale σ chosen on val
+# (`neurosym-train tune-noise --candidates σ`, docs/results.md): 0.6 at pred 12, 0.85 at pred 8.
+sigma = {12: "0.6", 8: "0.85"}[a.pred]
+for s in range(3):
+    rows.append((f"shipped recipe sampling with σ = {sigma} (chosen on val), seed {s}",
+                 f"runs/noise/{{scene}}_{{pred}}_l2_nogate_c4_8000_s{s}-s{sigma}.safetensors", 20, []))
 
 done = {}
 if a.append or a.table_only:
