@@ -192,7 +192,12 @@ impl Predictor for SganPredictor {
         let mut offset = 0u32;
         for (&i, &p) in live.iter().zip(&sizes) {
             job_noise.clear();
-            packing::draw_noise(jobs[i].options, noise_dim, cfg.noise_std, &mut job_noise);
+            packing::draw_noise(
+                jobs[i].options,
+                noise_dim,
+                (cfg.noise_std, cfg.noise_draws),
+                &mut job_noise,
+            );
             for z in job_noise.chunks_exact(noise_dim) {
                 for a in offset..offset + p as u32 {
                     row_agent.push(a);

@@ -23,6 +23,7 @@ use neurosym_nets::model_file::{
 use neurosym_nets::predictor::{
     Architecture, PredictJob, PredictOptions, Prediction, Predictor, PreparedScene,
 };
+use neurosym_nets::sgan::config::NoiseDraws;
 use neurosym_nets::sgan::{Generator, SganConfig};
 use neurosym_nets::sgan_predictor::SganPredictor;
 
@@ -432,6 +433,16 @@ fn all_architectures_fast_equals_candle() -> TestResult {
             "neurosym-sgan pred 8",
             Architecture::NeurosymSgan,
             SganConfig::neurosym().with_pred_len(8),
+            Some(cnd),
+        ),
+        (
+            "neurosym-sgan, sobol draws",
+            Architecture::NeurosymSgan,
+            SganConfig {
+                noise_draws: NoiseDraws::Sobol,
+                noise_std: 0.6,
+                ..SganConfig::neurosym()
+            },
             Some(cnd),
         ),
     ];

@@ -25,6 +25,7 @@ use neurosym_nets::model_file::{
     Manifest, ModelFile, model_file_bytes, read_model_file, write_atomically,
 };
 use neurosym_nets::predictor::Architecture;
+use neurosym_nets::sgan::config::NoiseDraws;
 
 use crate::evaluate::evaluate_windows;
 use crate::sgan::data::dataset_splits;
@@ -41,6 +42,10 @@ pub struct TuneNoiseArgs {
     /// Candidate σ of z.
     #[arg(long, value_delimiter = ',', default_value = "1,0.5,0.75,1.25,1.5,2")]
     pub candidates: Vec<f32>,
+    /// How the copy draws its noise: `iid` (as trained) or `sobol` (a scrambled quasi-Monte
+    /// Carlo set, `SganConfig::noise_draws`); every candidate is scored with it.
+    #[arg(long, default_value = "iid", value_parser = parse_draws)]
+    pub draws: NoiseDraws,
     /// Samples K for best-of-K.
     #[arg(long, default_value_t = 20)]
     pub samples: usize,
@@ -55,6 +60,12 @@ pub struct TuneNoiseArgs {
     pub data_root: Option<PathBuf>,
 }
 
+/// `--draws`: `iid` or `sobol`.
+fn parse_draws(s: &str) -> std::result::Result<NoiseDraws, String> {
+    serde_json::from_value(serde_json::Value::String(s.to_string()))
+        .map_err(|_| format!("`{s}` is not a way to draw noise (iid or sobol)"))
+}
+
 /// One candidate's val score.
 #[derive(Debug, Clone, Copy, Serialize)]
 struct Candidate {
@@ -63,14 +74,20 @@ struct Candidate {
     val_fde: f64,
 }
 
-/// `file` sampling with σ `std`: its manifest with `config.noise_std` set, as model-file bytes.
-fn with_noise_std(file: &ModelFile, std: f32) -> Result<(Manifest, Vec<u8>)> {
+/// `file` sampling with σ `std` drawn as `draws`: its manifest with `config.noise_std` and
+/// `config.noise_draws` set (the latter left out for `iid`, as the trainer writes it), as
+/// model-file bytes.
+fn with_noise_std(file: &ModelFile, std: f32, draws: NoiseDraws) -> Result<(Manifest, Vec<u8>)> {
     let mut manifest = file.manifest.clone();
     let config = manifest
         .config
         .as_object_mut()
         .context("the manifest's config is not an object")?;
     config.insert("noise_std".into(), serde_json::json!(std));
+    config.remove("noise_draws");
+    if !draws.is_iid() {
+        config.insert("noise_draws".into(), serde_json::to_value(draws)?);
+    }
     let bytes = model_file_bytes(&manifest, &file.tensors)?;
     Ok((manifest, bytes))
 }
@@ -118,7 +135,7 @@ pub fn run(args: &TuneNoiseArgs) -> Result<()> {
     let splits = dataset_splits(&root, &args.dataset, WindowConfig::sgan(pred_len))?;
     let mut tried = Vec::new();
     for &std in &args.candidates {
-        let (_, bytes) = with_noise_std(&file, std)?;
+        let (_, bytes) = with_noise_std(&file, std, args.draws)?;
         let s = score(&bytes, &splits.val, pred_len, args, args.seed, 0)?;
         eprintln!("noise_std {std}: val ADE {:.4} FDE {:.4}", s.ade, s.fde);
         tried.push(Candidate {
@@ -143,8 +160,11 @@ fn write_tuned(
     splits: &crate::sgan::data::Splits,
     args: &TuneNoiseArgs,
 ) -> Result<()> {
-    let (mut manifest, bytes) = with_noise_std(file, best.noise_std)?;
+    let (mut manifest, bytes) = with_noise_std(file, best.noise_std, args.draws)?;
     manifest.version = format!("{}-noise{}", manifest.version, best.noise_std);
+    if !args.draws.is_iid() {
+        manifest.version.push_str("-sobol");
+    }
     let seed = manifest.training.as_ref().map_or(0, |t| t.seed);
     let test_stream = args
         .dataset
@@ -165,6 +185,7 @@ fn write_tuned(
                 "samples": args.samples,
                 "seed": args.seed,
                 "criterion": "lowest best-of-K val ADE, scene protocol",
+                "draws": args.draws,
                 "candidates": tried,
                 "chosen": best.noise_std,
             }),
@@ -209,12 +230,37 @@ mod tests {
             .join("../../models/results/recipe/zara1_12_neurosym-sgan_s0.safetensors");
         let file = read_model_file(&path)?;
         let original = forecast(&std::fs::read(&path)?)?;
-        let (m1, unit) = with_noise_std(&file, 1.0)?;
+        let (m1, unit) = with_noise_std(&file, 1.0, NoiseDraws::Iid)?;
         assert_eq!(m1.config["noise_std"], 1.0);
+        assert!(m1.config.get("noise_draws").is_none());
         assert_eq!(forecast(&unit)?, original, "σ = 1 is the file as trained");
-        let (m0, cold) = with_noise_std(&file, 0.25)?;
+        let (m0, cold) = with_noise_std(&file, 0.25, NoiseDraws::Iid)?;
         assert_eq!(m0.config["noise_std"], 0.25);
         assert_ne!(forecast(&cold)?, original, "another σ gives other samples");
+        Ok(())
+    }
+
+    #[test]
+    fn sobol_draws_are_written_into_the_config_and_change_the_samples() -> Result<()> {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../models/results/recipe/zara1_12_neurosym-sgan_s0.safetensors");
+        let file = read_model_file(&path)?;
+        let (m, sobol) = with_noise_std(&file, 1.0, NoiseDraws::Sobol)?;
+        assert_eq!(m.config["noise_draws"], "sobol");
+        let (a, b) = (forecast(&sobol)?, forecast(&std::fs::read(&path)?)?);
+        assert_ne!(a, b, "other draws give other samples");
+        assert_eq!(a, forecast(&sobol)?, "the draws are seeded");
+        let (back, _) = with_noise_std(
+            &neurosym_nets::model_file::parse_model_file(&sobol)?,
+            1.0,
+            NoiseDraws::Iid,
+        )?;
+        assert!(
+            back.config.get("noise_draws").is_none(),
+            "iid is left out again"
+        );
+        assert_eq!(parse_draws("sobol"), Ok(NoiseDraws::Sobol));
+        assert!(parse_draws("halton").is_err());
         Ok(())
     }
 }

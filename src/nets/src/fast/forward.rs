@@ -8,6 +8,7 @@
 use super::neurosym_pool::{PoolScene, PoolScratch, pool_scene};
 use super::simd::{gemm_acc, lstm_cell, max_rows, relu, relu_sub_rows};
 use super::weights::{FastWeights, PoolWeights};
+use crate::sgan::config::NoiseDraws;
 use crate::{Error, Result};
 
 mod decode;
@@ -149,6 +150,11 @@ impl FastSgan {
     /// Standard deviation of the noise when sampling.
     pub fn noise_std(&self) -> f32 {
         self.w.noise_std
+    }
+
+    /// How the noise is drawn when sampling.
+    pub fn noise_draws(&self) -> NoiseDraws {
+        self.w.noise_draws
     }
 
     /// Whether the model pools with NeuroSyM pooling (and so reads `pair_weights`).

@@ -157,7 +157,8 @@ impl FastSganPredictor {
             b.samples.push(j.options.samples);
             steps = steps.max(j.options.horizon.min(self.model.pred_len()));
             // One vector per sample, not repeated per agent: the forward broadcasts it.
-            packing::draw_noise(j.options, nd, self.model.noise_std(), &mut b.noise);
+            let sampling = (self.model.noise_std(), self.model.noise_draws());
+            packing::draw_noise(j.options, nd, sampling, &mut b.noise);
         }
         packing::pack_observations(
             jobs,

@@ -15,7 +15,7 @@ use std::collections::HashMap;
 use candle_core::{DType, Tensor};
 
 use crate::model_file::ModelFileError;
-use crate::sgan::config::Decoding;
+use crate::sgan::config::{Decoding, NoiseDraws};
 use crate::sgan::{Pooling, SganConfig};
 
 /// SGAN `PoolHiddenNet`, factorised: `pre_ij = relu(u_j − v_i)` with `v = p Mᵀ`,
@@ -82,6 +82,8 @@ pub(super) struct FastWeights {
     pub noise_dim: usize,
     /// Standard deviation of the noise when sampling (`SganConfig::noise_std`).
     pub noise_std: f32,
+    /// How the noise is drawn when sampling (`SganConfig::noise_draws`).
+    pub noise_draws: NoiseDraws,
     /// Pooling output width (0 without pooling).
     pub bottleneck: usize,
     /// Pooling hidden width (`pool_mlp_dim`).
@@ -371,6 +373,7 @@ impl FastWeights {
             ctx_dim: ctx,
             noise_dim: cfg.noise_dim,
             noise_std: cfg.noise_std,
+            noise_draws: cfg.noise_draws,
             bottleneck,
             pool_hid: hid,
             enc_a_t: enc_a.t_f32(),

@@ -34,6 +34,30 @@ pub enum NoiseType {
     Uniform,
 }
 
+/// How a forecast's noise vectors z are drawn (serving and evaluation; training always draws
+/// independent normals).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum NoiseDraws {
+    /// Independent normal vectors from the job's seeded generator (SGAN).
+    #[default]
+    #[serde(rename = "iid")]
+    Iid,
+    /// A randomised quasi-Monte Carlo set: sample `k` is point `k` of an Owen-scrambled Sobol
+    /// sequence seeded by the job's seed, mapped to normals with Box–Muller on pairs of
+    /// dimensions. Every draw is still N(0, I), but the K draws of one forecast cover the noise
+    /// space evenly instead of by chance (`super::sobol`).
+    #[serde(rename = "sobol")]
+    Sobol,
+}
+
+impl NoiseDraws {
+    /// `skip_serializing_if`: [`NoiseDraws::Iid`] is left out of written configs, so files from
+    /// before the field stay byte-identical.
+    pub fn is_iid(&self) -> bool {
+        *self == NoiseDraws::Iid
+    }
+}
+
 /// How noise vectors are shared between agents.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 pub enum NoiseMixType {
@@ -148,6 +172,10 @@ pub struct SganConfig {
     /// sampling temperature, 1 unless chosen on the val split after training
     /// (`neurosym-train tune-noise`). Training always draws z ~ N(0, 1).
     pub noise_std: f32,
+    /// How the sampled z are drawn (independent, or a scrambled Sobol set); like `noise_std`, a
+    /// choice made on val after training (`neurosym-train tune-noise --draws`).
+    #[serde(skip_serializing_if = "NoiseDraws::is_iid")]
+    pub noise_draws: NoiseDraws,
     /// Speed-gated noise (0 = off, SGAN): each agent's z is scaled by `min(1, |v| / g)`, `v` its
     /// last observed displacement (m per step), `g` this value, in training, serving and
     /// evaluation alike; so an agent standing still gets (nearly) the same forecast in every
@@ -187,6 +215,7 @@ impl SganConfig {
             d_type: DiscriminatorType::Global,
             decoding: Decoding::Absolute,
             noise_std: 1.0,
+            noise_draws: NoiseDraws::Iid,
             noise_gate_speed: 0.0,
         }
     }

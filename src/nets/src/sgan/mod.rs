@@ -28,6 +28,7 @@ pub mod neurosym_pool;
 pub mod packing;
 pub mod pool;
 pub mod scene;
+pub mod sobol;
 
 pub use config::{DiscriminatorType, NoiseMixType, NoiseType, Pooling, SganConfig};
 pub use discriminator::Discriminator;

@@ -3,8 +3,8 @@
 //!
 //! - [`pack_observations`]: the jobs' observed positions and per-step displacements, time-major
 //!   over all their agents, and the NeuroSyM pair weights;
-//! - [`draw_noise`]: a job's noise, one `noise_dim` vector per sample from `Rng::new(seed)` in
-//!   sample order (global mix: the vector is shared by the scene's agents), so a forecast does not
+//! - [`draw_noise`]: a job's noise, one `noise_dim` vector per sample in sample order, from
+//!   `Rng::new(seed)` or the job's scrambled Sobol set ([`NoiseDraws`]) (global mix: the vector is shared by the scene's agents), so a forecast does not
 //!   depend on what it was batched with;
 //! - [`accumulate`]: predicted displacements summed, in f64, from each agent's last observed
 //!   position.
@@ -17,7 +17,9 @@
 use neurosym_core::rng::Rng;
 use neurosym_core::track::Point;
 
+use super::config::NoiseDraws;
 use super::neurosym_pool::PairWeighting;
+use super::sobol;
 use crate::Result;
 use crate::predictor::{PredictJob, PredictOptions, Prediction, PreparedScene};
 
@@ -80,14 +82,23 @@ pub fn pack_observations(
     Ok(())
 }
 
-/// Appends a job's noise to `out`: `options.samples` vectors of `noise_dim`, drawn from
-/// `Rng::new(options.seed)` in sample order, N(0, `std`²).
-pub fn draw_noise(options: PredictOptions, noise_dim: usize, std: f32, out: &mut Vec<f32>) {
+/// Appends a job's noise to `out`: `options.samples` vectors of `noise_dim` in sample order,
+/// N(0, `std`²), drawn as `draws` says from `options.seed` (`Rng::new(seed)`, or the seed's
+/// scrambled Sobol set).
+pub fn draw_noise(
+    options: PredictOptions,
+    noise_dim: usize,
+    (std, draws): (f32, NoiseDraws),
+    out: &mut Vec<f32>,
+) {
     let mut rng = Rng::new(options.seed);
-    for _ in 0..options.samples {
+    for k in 0..options.samples {
         let start = out.len();
         out.resize(start + noise_dim, 0.0);
-        rng.fill_normal_f32(&mut out[start..]);
+        match draws {
+            NoiseDraws::Iid => rng.fill_normal_f32(&mut out[start..]),
+            NoiseDraws::Sobol => sobol::fill_normal(options.seed, k, &mut out[start..]),
+        }
         if std != 1.0 {
             out[start..].iter_mut().for_each(|z| *z *= std);
         }
@@ -141,8 +152,8 @@ mod tests {
             seed: 42,
         };
         let (mut unit, mut scaled) = (Vec::new(), Vec::new());
-        draw_noise(options, 8, 1.0, &mut unit);
-        draw_noise(options, 8, 0.5, &mut scaled);
+        draw_noise(options, 8, (1.0, NoiseDraws::Iid), &mut unit);
+        draw_noise(options, 8, (0.5, NoiseDraws::Iid), &mut scaled);
         assert_eq!(unit.len(), 24);
         assert!(unit.iter().any(|z| *z != 0.0));
         for (u, s) in unit.iter().zip(&scaled) {
