@@ -61,6 +61,12 @@ sigma = {12: "0.6", 8: "0.85"}[a.pred]
 for s in range(3):
     rows.append((f"shipped recipe sampling with σ = {sigma} (chosen on val), seed {s}",
                  f"runs/noise/{{scene}}_{{pred}}_l2_nogate_c4_8000_s{s}-s{sigma}.safetensors", 20, []))
+# Session 19: the same copies drawing their noise as a scrambled Sobol set
+# (`tune-noise --draws sobol`, docs/results.md "Scrambled Sobol draws"); pred 12 only.
+if a.pred == 12:
+    for s in range(3):
+        rows.append((f"shipped recipe, σ = {sigma}, Sobol draws, seed {s}",
+                     f"runs/noise/{{scene}}_{{pred}}_l2_nogate_c4_8000_s{s}-s{sigma}-sobol.safetensors", 20, []))
 
 done = {}
 if a.append or a.table_only:
