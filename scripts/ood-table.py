@@ -67,6 +67,15 @@ if a.pred == 12:
     for s in range(3):
         rows.append((f"shipped recipe, σ = {sigma}, Sobol draws, seed {s}",
                      f"runs/noise/{{scene}}_{{pred}}_l2_nogate_c4_8000_s{s}-s{sigma}-sobol.safetensors", 20, []))
+# Session 19: the recipe the val rule picked over three seeds (best-k 10), as trained and sampling
+# with its σ (0.75 at pred 12); rows appear once all five scenes of a seed are trained.
+k10_sigma = {12: "0.75", 8: "0.85"}[a.pred]
+for s in range(3):
+    rows.append((f"best-k 10 recipe, seed {s}",
+                 f"runs/ood/{{scene}}_{{pred}}_l2_nogate_c4_8000_k10_s{s}.safetensors", 20, []))
+for s in range(3):
+    rows.append((f"best-k 10 recipe sampling with σ = {k10_sigma} (the default since session 19), seed {s}",
+                 f"runs/noise/{{scene}}_{{pred}}_l2_nogate_c4_8000_k10_s{s}-s{k10_sigma}.safetensors", 20, []))
 
 done = {}
 if a.append or a.table_only:
