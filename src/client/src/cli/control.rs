@@ -72,8 +72,16 @@ pub fn write_models(list: &ModelList, mut out: impl Write) -> io::Result<()> {
         .collect();
     if !purposes.is_empty() {
         writeln!(out, "\nask for:")?;
+        // indented two, so that the purposes start under the version column unless a name is
+        // longer; then they start one after the longest
+        let pw = purposes
+            .iter()
+            .map(|(n, _)| n.len())
+            .max()
+            .unwrap_or(0)
+            .max(nw - 2);
         for (name, purpose) in purposes {
-            writeln!(out, "  {name:<22} {purpose}")?;
+            writeln!(out, "  {name:<pw$} {purpose}")?;
         }
     }
     for r in &list.rejected {
@@ -347,9 +355,9 @@ mod tests {
         Ok(())
     }
 
-    #[test]
-    fn model_columns_widen_to_a_long_version() -> io::Result<()> {
-        let model = |name: &str, version: &str| ModelInfo {
+    /// A model of the list, as `neurosym/v1/models` describes it.
+    fn info(name: &str, version: &str, purpose: Option<&str>) -> ModelInfo {
+        ModelInfo {
             name: name.into(),
             version: version.into(),
             architecture: "neurosym-sgan".into(),
@@ -360,10 +368,17 @@ mod tests {
             time_step: 0.4,
             aliases: vec![],
             manifest: serde_json::Value::Null,
-            purpose: None,
-        };
+            purpose: purpose.map(str::to_owned),
+        }
+    }
+
+    #[test]
+    fn model_columns_widen_to_a_long_version() -> io::Result<()> {
         let list = ModelList::new(
-            vec![model("cv", "1"), model("default", "1798093247-s1-noise0.6")],
+            vec![
+                info("cv", "1", None),
+                info("default", "1798093247-s1-noise0.6", None),
+            ],
             vec![],
         );
         let mut out = Vec::new();
@@ -375,6 +390,30 @@ mod tests {
             starts.iter().all(|&c| c.is_some() && c == starts[0]),
             "{text}"
         );
+        Ok(())
+    }
+
+    #[test]
+    fn purposes_line_up_after_a_long_name() -> io::Result<()> {
+        let long = "a-name-longer-than-the-table-minimum";
+        let list = ModelList::new(
+            vec![
+                info("cv", "1", Some("for joint samples")),
+                info(long, "1", Some("for joint samples")),
+            ],
+            vec![],
+        );
+        let mut out = Vec::new();
+        write_models(&list, &mut out)?;
+        let text = String::from_utf8_lossy(&out);
+        let asks: Vec<_> = text
+            .lines()
+            .skip_while(|l| *l != "ask for:")
+            .skip(1)
+            .collect();
+        assert_eq!(asks.len(), 2, "{text}");
+        let starts: Vec<_> = asks.iter().map(|l| l.find("for joint")).collect();
+        assert_eq!(starts, vec![Some(long.len() + 3); 2], "{text}");
         Ok(())
     }
 
