@@ -32,50 +32,44 @@ rows = [
     ("speed-only CV fan (`speed-fan`)", "speed-fan", 20, []),
     ("released SGAN-20V-20", "data/sgan-released/sgan-20v-20/{scene}_{pred}.safetensors", 20, []),
 ]
-old = "runs/recipe/{scene}_{pred}_recipe_gate0.2_4000_s%d.safetensors" if a.pred == 12 else \
-      "runs/recipe/{scene}_{pred}_recipe_gate0.2_s%d.safetensors"
-for s in range(3):
-    rows.append((f"previous default's recipe (gated, λ = 0), seed {s}", old % s, 20, []))
-for s in range(3):
-    rows.append((f"new recipe (λ = 2, café ×4), seed {s}",
-                 f"runs/ood/{{scene}}_{{pred}}_l2_nogate_c4_s{s}.safetensors", 20, []))
+
+def seeded(name, path):
+    """Rows `<name>, seed 0..2` of the model files `path % seed` ({scene} and {pred} filled later)."""
+    rows.extend((f"{name}, seed {s}", path % s, 20, []) for s in range(3))
+
+
+seeded("previous default's recipe (gated, λ = 0)",
+       "runs/recipe/{scene}_{pred}_recipe_gate0.2_4000_s%d.safetensors" if a.pred == 12 else
+       "runs/recipe/{scene}_{pred}_recipe_gate0.2_s%d.safetensors")
+seeded("new recipe (λ = 2, café ×4)", "runs/ood/{scene}_{pred}_l2_nogate_c4_s%d.safetensors")
 # The budget the defaults had until session 16 (4,000 iterations); rows appear once all five
 # scenes of a seed are trained.
-for s in range(3):
-    rows.append((f"λ = 2, café ×4, 4,000 iterations (the default until session 16), seed {s}",
-                 f"runs/ood/{{scene}}_{{pred}}_l2_nogate_c4_4000_s{s}.safetensors", 20, []))
+seeded("λ = 2, café ×4, 4,000 iterations (the default until session 16)",
+       "runs/ood/{scene}_{pred}_l2_nogate_c4_4000_s%d.safetensors")
 # The budget chosen on val in session 14 (8,000 iterations): models/default.safetensors and
 # default-8 since session 16.
-for s in range(3):
-    rows.append((f"shipped recipe (λ = 2, café ×4, 8,000 iterations), seed {s}",
-                 f"runs/ood/{{scene}}_{{pred}}_l2_nogate_c4_8000_s{s}.safetensors", 20, []))
-# Session 17: the shipped recipe with the generator's rate decayed (cosine to 1e-5), a tie with
-# the constant rate on val (docs/results.md); rows appear once all five scenes of a seed are trained.
-if a.pred == 12:
-    for s in range(3):
-        rows.append((f"shipped recipe with cosine decay of the rate, seed {s}",
-                     f"runs/ood/{{scene}}_{{pred}}_l2_nogate_c4_8000_cos_s{s}.safetensors", 20, []))
+seeded("shipped recipe (λ = 2, café ×4, 8,000 iterations)",
+       "runs/ood/{scene}_{pred}_l2_nogate_c4_8000_s%d.safetensors")
 # Session 18: the shipped recipe's models sampling with the noise scale σ chosen on val
 # (`neurosym-train tune-noise --candidates σ`, docs/results.md): 0.6 at pred 12, 0.85 at pred 8.
 sigma = {12: "0.6", 8: "0.85"}[a.pred]
-for s in range(3):
-    rows.append((f"shipped recipe sampling with σ = {sigma} (chosen on val), seed {s}",
-                 f"runs/noise/{{scene}}_{{pred}}_l2_nogate_c4_8000_s{s}-s{sigma}.safetensors", 20, []))
-# Session 19: the same copies drawing their noise as a scrambled Sobol set
-# (`tune-noise --draws sobol`, docs/results.md "Scrambled Sobol draws"); pred 12 only.
 if a.pred == 12:
-    for s in range(3):
-        rows.append((f"shipped recipe, σ = {sigma}, Sobol draws, seed {s}",
-                     f"runs/noise/{{scene}}_{{pred}}_l2_nogate_c4_8000_s{s}-s{sigma}-sobol.safetensors", 20, []))
-# Session 19: the recipe the val rule picked over three seeds (best-k 10), as trained and sampling
-# with its σ (0.75 at pred 12); rows appear once all five scenes of a seed are trained.
-k10_sigma = {12: "0.75", 8: "0.85"}[a.pred]
-for s in range(3):
-    rows.append((f"best-k 10 recipe, seed {s}",
-                 f"runs/ood/{{scene}}_{{pred}}_l2_nogate_c4_8000_k10_s{s}.safetensors", 20, []))
-for s in range(3):
-    rows.append((f"best-k 10 recipe sampling with σ = {k10_sigma} (the default since session 19), seed {s}",
-                 f"runs/noise/{{scene}}_{{pred}}_l2_nogate_c4_8000_k10_s{s}-s{k10_sigma}.safetensors", 20, []))
+    # Session 17: the shipped recipe with the generator's rate decayed (cosine to 1e-5), a tie
+    # with the constant rate on val (docs/results.md).
+    seeded("shipped recipe with cosine decay of the rate",
+           "runs/ood/{scene}_{pred}_l2_nogate_c4_8000_cos_s%d.safetensors")
+seeded(f"shipped recipe sampling with σ = {sigma} (chosen on val)",
+       f"runs/noise/{{scene}}_{{pred}}_l2_nogate_c4_8000_s%d-s{sigma}.safetensors")
+if a.pred == 12:
+    # Session 19: the same copies drawing their noise as a scrambled Sobol set
+    # (`tune-noise --draws sobol`, docs/results.md "Scrambled Sobol draws").
+    seeded(f"shipped recipe, σ = {sigma}, Sobol draws",
+           f"runs/noise/{{scene}}_{{pred}}_l2_nogate_c4_8000_s%d-s{sigma}-sobol.safetensors")
+    # Session 19: the recipe the val rule picked over three seeds (best-k 10), as trained and
+    # sampling with its σ (0.75); the default since session 19 (default-8 is not: docs/results.md).
+    seeded("best-k 10 recipe", "runs/ood/{scene}_{pred}_l2_nogate_c4_8000_k10_s%d.safetensors")
+    seeded("best-k 10 recipe sampling with σ = 0.75 (the default since session 19)",
+           "runs/noise/{scene}_{pred}_l2_nogate_c4_8000_k10_s%d-s0.75.safetensors")
 
 done = {}
 if a.append or a.table_only:
