@@ -24,6 +24,42 @@ impl std::ops::Add for FlopCount {
     }
 }
 
+/// The sizes both counts read from a config, as `u64`.
+struct Dims {
+    /// Observed steps T.
+    t: u64,
+    /// Predicted steps L.
+    l: u64,
+    /// Input embedding width.
+    emb: u64,
+    /// Encoder hidden size.
+    he: u64,
+    /// Decoder hidden size.
+    hd: u64,
+    /// Pooling hidden width H.
+    hid: u64,
+    /// Pooling output width B.
+    bott: u64,
+    /// Context MLP width M.
+    mlp: u64,
+}
+
+impl Dims {
+    fn of(cfg: &SganConfig) -> Self {
+        let u = |x: usize| x as u64;
+        Self {
+            t: u(cfg.obs_len),
+            l: u(cfg.pred_len),
+            emb: u(cfg.embedding_dim),
+            he: u(cfg.encoder_h_dim_g),
+            hd: u(cfg.decoder_h_dim_g),
+            hid: u(cfg.pool_mlp_dim),
+            bott: u(cfg.bottleneck_dim),
+            mlp: u(cfg.mlp_dim),
+        }
+    }
+}
+
 /// The operations [`super::FastSgan::forward`] performs for one scene of `agents` agents and
 /// `samples` samples, with all `cfg.pred_len` decoder steps (the count follows the code: folded
 /// input layers, factorised pooling, step-0 gates split into an agent and a sample part).
@@ -45,13 +81,16 @@ impl std::ops::Add for FlopCount {
 /// - output: 2 f64 adds per row and step.
 pub fn flops_per_scene(cfg: &SganConfig, agents: usize, samples: usize) -> FlopCount {
     let (p, k) = (agents as u64, samples as u64);
-    let t = cfg.obs_len as u64;
-    let l = cfg.pred_len as u64;
-    let he = cfg.encoder_h_dim_g as u64;
-    let hd = cfg.decoder_h_dim_g as u64;
-    let hid = cfg.pool_mlp_dim as u64;
-    let bott = cfg.bottleneck_dim as u64;
-    let mlp = cfg.mlp_dim as u64;
+    let Dims {
+        t,
+        l,
+        he,
+        hd,
+        hid,
+        bott,
+        mlp,
+        ..
+    } = Dims::of(cfg);
     let c = cfg.context_out_dim() as u64;
     let d = cfg.noise_dim as u64;
     let cell = |units: u64, steps: u64| FlopCount {
@@ -108,14 +147,16 @@ pub fn train_step_flops(
     pool_pairs: usize,
 ) -> FlopCount {
     let n: u64 = sizes.iter().map(|&p| p as u64).sum();
-    let t = cfg.obs_len as u64;
-    let l = cfg.pred_len as u64;
-    let emb = cfg.embedding_dim as u64;
-    let he = cfg.encoder_h_dim_g as u64;
-    let hd = cfg.decoder_h_dim_g as u64;
-    let hid = cfg.pool_mlp_dim as u64;
-    let bott = cfg.bottleneck_dim as u64;
-    let mlp = cfg.mlp_dim as u64;
+    let Dims {
+        t,
+        l,
+        emb,
+        he,
+        hd,
+        hid,
+        bott,
+        mlp,
+    } = Dims::of(cfg);
     let cin = cfg.context_in_dim() as u64;
     let cout = cfg.context_out_dim() as u64;
     let forward = sizes.iter().fold(FlopCount::default(), |acc, &p| {
