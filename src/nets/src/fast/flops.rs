@@ -24,40 +24,20 @@ impl std::ops::Add for FlopCount {
     }
 }
 
-/// The sizes both counts read from a config, as `u64`.
-struct Dims {
-    /// Observed steps T.
-    t: u64,
-    /// Predicted steps L.
-    l: u64,
-    /// Input embedding width.
-    emb: u64,
-    /// Encoder hidden size.
-    he: u64,
-    /// Decoder hidden size.
-    hd: u64,
-    /// Pooling hidden width H.
-    hid: u64,
-    /// Pooling output width B.
-    bott: u64,
-    /// Context MLP width M.
-    mlp: u64,
-}
-
-impl Dims {
-    fn of(cfg: &SganConfig) -> Self {
-        let u = |x: usize| x as u64;
-        Self {
-            t: u(cfg.obs_len),
-            l: u(cfg.pred_len),
-            emb: u(cfg.embedding_dim),
-            he: u(cfg.encoder_h_dim_g),
-            hd: u(cfg.decoder_h_dim_g),
-            hid: u(cfg.pool_mlp_dim),
-            bott: u(cfg.bottleneck_dim),
-            mlp: u(cfg.mlp_dim),
-        }
-    }
+/// The sizes both counts read from a config, as `u64`: `[T, L, embedding, encoder h, decoder h,
+/// pooling H, bottleneck B, context MLP M]`.
+fn dims(cfg: &SganConfig) -> [u64; 8] {
+    [
+        cfg.obs_len,
+        cfg.pred_len,
+        cfg.embedding_dim,
+        cfg.encoder_h_dim_g,
+        cfg.decoder_h_dim_g,
+        cfg.pool_mlp_dim,
+        cfg.bottleneck_dim,
+        cfg.mlp_dim,
+    ]
+    .map(|x| x as u64)
 }
 
 /// The operations [`super::FastSgan::forward`] performs for one scene of `agents` agents and
@@ -81,16 +61,7 @@ impl Dims {
 /// - output: 2 f64 adds per row and step.
 pub fn flops_per_scene(cfg: &SganConfig, agents: usize, samples: usize) -> FlopCount {
     let (p, k) = (agents as u64, samples as u64);
-    let Dims {
-        t,
-        l,
-        he,
-        hd,
-        hid,
-        bott,
-        mlp,
-        ..
-    } = Dims::of(cfg);
+    let [t, l, _, he, hd, hid, bott, mlp] = dims(cfg);
     let c = cfg.context_out_dim() as u64;
     let d = cfg.noise_dim as u64;
     let cell = |units: u64, steps: u64| FlopCount {
@@ -147,16 +118,7 @@ pub fn train_step_flops(
     pool_pairs: usize,
 ) -> FlopCount {
     let n: u64 = sizes.iter().map(|&p| p as u64).sum();
-    let Dims {
-        t,
-        l,
-        emb,
-        he,
-        hd,
-        hid,
-        bott,
-        mlp,
-    } = Dims::of(cfg);
+    let [t, l, emb, he, hd, hid, bott, mlp] = dims(cfg);
     let cin = cfg.context_in_dim() as u64;
     let cout = cfg.context_out_dim() as u64;
     let forward = sizes.iter().fold(FlopCount::default(), |acc, &p| {
