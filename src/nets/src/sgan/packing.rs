@@ -4,8 +4,9 @@
 //! - [`pack_observations`]: the jobs' observed positions and per-step displacements, time-major
 //!   over all their agents, and the NeuroSyM pair weights;
 //! - [`draw_noise`]: a job's noise, one `noise_dim` vector per sample in sample order, from
-//!   `Rng::new(seed)` or the job's scrambled Sobol set ([`NoiseDraws`]) (global mix: the vector is shared by the scene's agents), so a forecast does not
-//!   depend on what it was batched with;
+//!   `Rng::new(seed)` or the job's scrambled Sobol set ([`NoiseDraws`]) (global mix: the vector
+//!   is shared by the scene's agents), so a forecast does not depend on what it was batched
+//!   with;
 //! - [`accumulate`]: predicted displacements summed, in f64, from each agent's last observed
 //!   position.
 //!
