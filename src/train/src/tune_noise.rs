@@ -5,8 +5,9 @@
 //! Every candidate σ is scored as the trainer's validation scores a generator: best of
 //! `--samples`, scene protocol, through the serving predictor, on the val windows of the model's
 //! `--dataset` (the other four scenes' val files for a held-out scene, the union of the val splits
-//! for `all`), seed `--seed`. The lowest val ADE wins (ties: the first candidate, so list 1
-//! first); the test split is never read for the choice. The written file's manifest holds the
+//! for `all`; plus the JRDB café's val windows when the model was trained with them, as the
+//! trainer validated it), seed `--seed`. The lowest val ADE wins (ties: the first candidate, so
+//! list 1 first); the test split is never read for the choice. The written file's manifest holds the
 //! chosen σ in its config, every candidate's val ADE/FDE under `training.recipe.noise_std_tuning`,
 //! and its metrics measured again with the chosen σ (val, and test for a held-out scene) exactly as
 //! the trainer measures them, so `eval --seed <training seed>` reproduces its test numbers.
@@ -28,7 +29,7 @@ use neurosym_nets::predictor::Architecture;
 use neurosym_nets::sgan::config::NoiseDraws;
 
 use crate::evaluate::evaluate_windows;
-use crate::sgan::data::dataset_splits;
+use crate::sgan::data::{add_cafe_val, dataset_splits};
 
 /// Arguments of `neurosym-train tune-noise`.
 #[derive(Debug, Args)]
@@ -72,6 +73,15 @@ struct Candidate {
     noise_std: f32,
     val_ade: f64,
     val_fde: f64,
+}
+
+/// Whether the model's training read the café's windows (`--cafe-repeat`): then its validation
+/// read the café's val windows too.
+fn trained_with_cafe(manifest: &Manifest) -> bool {
+    manifest
+        .training
+        .as_ref()
+        .is_some_and(|t| t.train_scenes.iter().any(|s| s == "cafe"))
 }
 
 /// `file` sampling with σ `std` drawn as `draws`: its manifest with `config.noise_std` and
@@ -132,7 +142,11 @@ pub fn run(args: &TuneNoiseArgs) -> Result<()> {
     );
     let pred_len = file.manifest.pred_len;
     let root = data_root(args.data_root.as_deref());
-    let splits = dataset_splits(&root, &args.dataset, WindowConfig::sgan(pred_len))?;
+    let wcfg = WindowConfig::sgan(pred_len);
+    let mut splits = dataset_splits(&root, &args.dataset, wcfg)?;
+    if trained_with_cafe(&file.manifest) {
+        add_cafe_val(&mut splits, &root, &wcfg)?;
+    }
     let mut tried = Vec::new();
     for &std in &args.candidates {
         let (_, bytes) = with_noise_std(&file, std, args.draws)?;
@@ -237,6 +251,17 @@ mod tests {
         let (m0, cold) = with_noise_std(&file, 0.25, NoiseDraws::Iid)?;
         assert_eq!(m0.config["noise_std"], 0.25);
         assert_ne!(forecast(&cold)?, original, "another σ gives other samples");
+        Ok(())
+    }
+
+    #[test]
+    fn cafe_trained_models_are_tuned_on_the_cafe_val_too() -> Result<()> {
+        let models = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models");
+        let shipped = read_model_file(&models.join("default.safetensors"))?;
+        assert!(trained_with_cafe(&shipped.manifest));
+        let eth_ucy =
+            read_model_file(&models.join("results/recipe/zara1_12_neurosym-sgan_s0.safetensors"))?;
+        assert!(!trained_with_cafe(&eth_ucy.manifest));
         Ok(())
     }
 

@@ -117,18 +117,27 @@ fn load_splits(args: &SganArgs, wcfg: WindowConfig) -> Result<Splits> {
     Ok(splits)
 }
 
+/// Where café windows say they come from: not one of the ETH/UCY files.
+const CAFE_SOURCE: usize = usize::MAX;
+
 /// Adds the café's train windows (`repeat` times) and val windows to `splits` (the café's test
 /// windows stay out: they are only for reporting).
 fn add_cafe(splits: &mut Splits, root: &Path, wcfg: &WindowConfig, repeat: usize) -> Result<()> {
-    let source = usize::MAX; // not one of the ETH/UCY files
-    let train = cafe_windows(root, Split::Train, wcfg, source)?;
+    let train = cafe_windows(root, Split::Train, wcfg, CAFE_SOURCE)?;
     for _ in 0..repeat {
         splits.train.extend(train.iter().cloned());
     }
+    add_cafe_val(splits, root, wcfg)?;
+    splits.train_scenes.push("cafe".to_string());
+    Ok(())
+}
+
+/// Adds the café's val windows to `splits.val`, as the trainer's validation reads them with
+/// `--cafe-repeat` (for scoring a trained file on the same val).
+pub(crate) fn add_cafe_val(splits: &mut Splits, root: &Path, wcfg: &WindowConfig) -> Result<()> {
     splits
         .val
-        .extend(cafe_windows(root, Split::Val, wcfg, source)?);
-    splits.train_scenes.push("cafe".to_string());
+        .extend(cafe_windows(root, Split::Val, wcfg, CAFE_SOURCE)?);
     Ok(())
 }
 
