@@ -45,7 +45,7 @@ pub struct TuneNoiseArgs {
     pub candidates: Vec<f32>,
     /// How the copy draws its noise: `iid` (as trained) or `sobol` (a scrambled quasi-Monte
     /// Carlo set, `SganConfig::noise_draws`); every candidate is scored with it.
-    #[arg(long, default_value = "iid", value_parser = parse_draws)]
+    #[arg(long, value_enum, default_value_t = NoiseDraws::Iid)]
     pub draws: NoiseDraws,
     /// Samples K for best-of-K.
     #[arg(long, default_value_t = 20)]
@@ -59,12 +59,6 @@ pub struct TuneNoiseArgs {
     /// Data root (holds eth_ucy/); defaults to $NEUROSYM_DATA or the checkout's data/.
     #[arg(long, env = "NEUROSYM_DATA")]
     pub data_root: Option<PathBuf>,
-}
-
-/// `--draws`: `iid` or `sobol`.
-fn parse_draws(s: &str) -> std::result::Result<NoiseDraws, String> {
-    serde_json::from_value(serde_json::Value::String(s.to_string()))
-        .map_err(|_| format!("`{s}` is not a way to draw noise (iid or sobol)"))
 }
 
 /// One candidate's val score.
@@ -284,8 +278,9 @@ mod tests {
             back.config.get("noise_draws").is_none(),
             "iid is left out again"
         );
-        assert_eq!(parse_draws("sobol"), Ok(NoiseDraws::Sobol));
-        assert!(parse_draws("halton").is_err());
+        let parse = |v: &str| <NoiseDraws as clap::ValueEnum>::from_str(v, false);
+        assert_eq!(parse("sobol"), Ok(NoiseDraws::Sobol));
+        assert!(parse("halton").is_err());
         Ok(())
     }
 }

@@ -37,6 +37,7 @@ pub enum NoiseType {
 /// How a forecast's noise vectors z are drawn (serving and evaluation; training always draws
 /// independent normals).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum NoiseDraws {
     /// Independent normal vectors from the job's seeded generator (SGAN).
     #[default]

@@ -12,15 +12,14 @@
 
 use std::f64::consts::TAU;
 
+use neurosym_core::rng::{GOLDEN_GAMMA, mix64};
+
 /// Points per scrambled sequence (`sobol_burley`'s limit).
 const POINTS_PER_SEED: usize = 1 << 16;
 
-/// The 32-bit scramble seed of a job seed and sequence `block` (SplitMix64's finaliser, folded).
+/// The 32-bit scramble seed of a job seed and sequence `block` (SplitMix64's mix, folded).
 fn scramble_seed(seed: u64, block: u64) -> u32 {
-    let mut z = seed ^ block.wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^= z >> 31;
+    let z = mix64(seed ^ block.wrapping_mul(GOLDEN_GAMMA));
     (z ^ (z >> 32)) as u32
 }
 
