@@ -68,6 +68,9 @@ run_job() {
     echo "$(date -u +%FT%TZ) FAILED ($rc) $out" >&2
     exit "$rc"
   fi
+  # The model file is written: the checkpoint only served to resume, and a tracked one (runs/ood)
+  # should not outlive its run.
+  rm -f "$out.run/checkpoint.safetensors"
   return 0
 }
 
