@@ -1,11 +1,14 @@
 //! Training-time augmentation of scene windows: a random rotation of the whole scene (full
-//! circle) and, with probability 1/2, a mirror image (y → −y before the rotation).
+//! circle) and, with probability 1/2, a mirror image (y → −y before the rotation); optionally
+//! a random scale (`--augment-speed F`: a factor log-uniform in [1/F, F]).
 //!
-//! Both keep every distance, speed and (mirror aside) every turn of the scene, so the QTC states
-//! behind the NeuroSyM weights are unchanged: QTC_C compares distances and sides, and a mirror
-//! swaps left and right, which maps each state to one with as many conceptual neighbours
-//! (the CND is symmetric in the sign of the side symbols). The weights of the original window
-//! are kept.
+//! Rotation and mirror keep every distance, speed and (mirror aside) every turn of the scene, so
+//! the QTC states behind the NeuroSyM weights are unchanged: QTC_C compares distances and sides,
+//! and a mirror swaps left and right, which maps each state to one with as many conceptual
+//! neighbours (the CND is symmetric in the sign of the side symbols). The weights of the original
+//! window are kept. A scale keeps every side and the sign of every distance change, so QTC
+//! states change only where a distance change crosses the threshold (0.01 m per step); the
+//! original weights are kept then too, an approximation for those few pairs.
 
 use neurosym_core::rng::Rng;
 use neurosym_core::window::SceneWindow;
@@ -17,21 +20,35 @@ pub struct Transform {
     pub angle: f64,
     /// Mirror (y → −y) before rotating.
     pub mirror: bool,
+    /// Factor of every coordinate (after rotating), 1 without speed augmentation.
+    pub scale: f64,
 }
 
 impl Transform {
-    /// Draws a transform: angle ~ U(0, 2π), then mirror with probability 1/2.
-    pub fn draw(rng: &mut Rng) -> Self {
+    /// Draws a transform: angle ~ U(0, 2π), then mirror with probability 1/2, then, when
+    /// `max_scale` > 1, a scale log-uniform in [1/max_scale, max_scale] (with `max_scale` = 1 no
+    /// third draw: the same transforms as before the option existed).
+    pub fn draw(rng: &mut Rng, max_scale: f64) -> Self {
         let angle = rng.uniform(0.0, std::f64::consts::TAU);
         let mirror = rng.uniform(0.0, 1.0) < 0.5;
-        Self { angle, mirror }
+        let scale = if max_scale > 1.0 {
+            let l = max_scale.ln();
+            rng.uniform(-l, l).exp()
+        } else {
+            1.0
+        };
+        Self {
+            angle,
+            mirror,
+            scale,
+        }
     }
 
     /// Applies the transform to a point (about the origin).
     pub fn apply(&self, p: [f64; 2]) -> [f64; 2] {
         let (x, y) = (p[0], if self.mirror { -p[1] } else { p[1] });
         let (s, c) = self.angle.sin_cos();
-        [c * x - s * y, s * x + c * y]
+        [self.scale * (c * x - s * y), self.scale * (s * x + c * y)]
     }
 
     /// A copy of `w` with every position transformed.
@@ -70,7 +87,7 @@ mod tests {
         let w = window();
         let mut rng = Rng::new(3);
         for _ in 0..20 {
-            let tr = Transform::draw(&mut rng);
+            let tr = Transform::draw(&mut rng, 1.0);
             let v = tr.window(&w);
             for t in 0..3 {
                 for a in 0..2 {
@@ -89,11 +106,43 @@ mod tests {
         }
     }
 
+    /// A scale multiplies every speed and distance by its factor; the factors stay within
+    /// [1/F, F] and fall on both sides of 1; F = 1 draws exactly the old transforms.
+    #[test]
+    fn scaled_windows_scale_speeds_and_distances() {
+        let w = window();
+        let mut rng = Rng::new(5);
+        let mut below = 0;
+        for _ in 0..200 {
+            let tr = Transform::draw(&mut rng, 2.0);
+            assert!((0.5..=2.0).contains(&tr.scale), "scale {}", tr.scale);
+            below += usize::from(tr.scale < 1.0);
+            let v = tr.window(&w);
+            let norm = |r: [f64; 2]| r[0].hypot(r[1]);
+            for t in 1..3 {
+                let (s0, s1) = (norm(w.rel(t, 0)), norm(v.rel(t, 0)));
+                assert!((s1 - tr.scale * s0).abs() < 1e-12);
+            }
+            let d = |w: &SceneWindow| {
+                let (p, q) = (w.pos(2, 0), w.pos(2, 1));
+                (p[0] - q[0]).hypot(p[1] - q[1])
+            };
+            assert!((d(&v) - tr.scale * d(&w)).abs() < 1e-12);
+        }
+        assert!((60..140).contains(&below), "{below} of 200 below 1");
+        // F = 1 takes two numbers from the generator, as the draw did before the option
+        let (mut a, mut b) = (Rng::new(7), Rng::new(7));
+        assert_eq!(Transform::draw(&mut a, 1.0).scale, 1.0);
+        b.uniform(0.0, 1.0);
+        b.uniform(0.0, 1.0);
+        assert_eq!(a.uniform(0.0, 1.0), b.uniform(0.0, 1.0));
+    }
+
     /// Over many draws both mirror states and the whole circle occur.
     #[test]
     fn draws_cover_the_circle_and_both_mirrors() {
         let mut rng = Rng::new(9);
-        let draws: Vec<Transform> = (0..400).map(|_| Transform::draw(&mut rng)).collect();
+        let draws: Vec<Transform> = (0..400).map(|_| Transform::draw(&mut rng, 1.0)).collect();
         let mirrored = draws.iter().filter(|t| t.mirror).count();
         assert!((150..250).contains(&mirrored), "{mirrored} of 400 mirrored");
         for q in 0..4 {

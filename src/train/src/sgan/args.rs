@@ -168,6 +168,12 @@ pub struct SganArgs {
     /// probability 1/2.
     #[arg(long)]
     pub augment: bool,
+    /// With `--augment`, also scale every training scene about the origin by a factor drawn
+    /// log-uniformly in [1/this, this]: every speed and distance times the factor (1 = off).
+    /// Scenes differ in speed per step by up to 3× (docs/training.md, "Speed augmentation").
+    #[arg(long, default_value_t = 1.0, requires = "augment", value_parser = scale_at_least_one)]
+    #[serde(skip_serializing_if = "is_one")]
+    pub augment_speed: f64,
     /// Add the JRDB café's train windows to training and its val windows to validation (the
     /// café split in time, `neurosym_core::cafe_windows`), repeated this many times in the
     /// training set (0 = ETH/UCY only, as before).
@@ -208,6 +214,21 @@ impl SganArgs {
 /// checkpoints of runs from before it existed still resume.
 fn is_zero(w: &f64) -> bool {
     *w == 0.0
+}
+
+/// Whether `--augment-speed` is off; left out of the recorded arguments like [`is_zero`].
+fn is_one(f: &f64) -> bool {
+    *f == 1.0
+}
+
+/// `--augment-speed`: a finite factor of at least 1.
+fn scale_at_least_one(s: &str) -> std::result::Result<f64, String> {
+    let f: f64 = s.parse().map_err(|e| format!("{e}"))?;
+    if f.is_finite() && f >= 1.0 {
+        Ok(f)
+    } else {
+        Err(format!("{s} is not a finite factor ≥ 1"))
+    }
 }
 
 /// serde's `skip_serializing_if` for counts that are off at 0 (checkpoints of runs without them

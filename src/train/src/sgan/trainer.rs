@@ -161,7 +161,7 @@ impl SganTrainer {
         let moved: Vec<Sample> = batch
             .iter()
             .map(|s| Sample {
-                window: Transform::draw(rng).window(&s.window),
+                window: Transform::draw(rng, self.args.augment_speed).window(&s.window),
                 weights: s.weights.clone(),
             })
             .collect();
@@ -199,6 +199,9 @@ impl SganTrainer {
                 "noise_gate_speed".into(),
                 serde_json::json!(a.noise_gate_speed),
             );
+        }
+        if a.augment_speed > 1.0 {
+            recipe.insert("augment_speed".into(), serde_json::json!(a.augment_speed));
         }
         if let Some(lr) = a.g_lr_final {
             recipe.insert("g_lr_final".into(), serde_json::json!(lr));
