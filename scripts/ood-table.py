@@ -7,7 +7,7 @@ scenes, then the mean over training seeds. Writes one JSON line per (row, scene)
 runs/ood/table-test-<pred>.jsonl and prints Markdown. Nothing here chooses anything: the choices
 were made on val (scripts/ood-select.py).
 
-Usage: scripts/ood-table.py PRED [--append]
+Usage: scripts/ood-table.py PRED [--append | --table-only] [--per-scene PREFIX]
 """
 import argparse, json, os, subprocess, statistics
 
@@ -16,6 +16,8 @@ p.add_argument("pred", type=int)
 p.add_argument("--bin", default="target/release/neurosym-train")
 p.add_argument("--append", action="store_true", help="keep the JSONL; evaluate only missing rows")
 p.add_argument("--table-only", action="store_true")
+p.add_argument("--per-scene", metavar="PREFIX",
+               help="also print each scene's numbers for the rows whose name starts with PREFIX")
 a = p.parse_args()
 SCENES = ["eth", "hotel", "univ", "zara1", "zara2"]
 jsonl = f"runs/ood/table-test-{a.pred}.jsonl"
@@ -70,6 +72,11 @@ if a.pred == 12:
     seeded("best-k 10 recipe", "runs/ood/{scene}_{pred}_l2_nogate_c4_8000_k10_s%d.safetensors")
     seeded("best-k 10 recipe sampling with σ = 0.75 (the default since session 19)",
            "runs/noise/{scene}_{pred}_l2_nogate_c4_8000_k10_s%d-s0.75.safetensors")
+    # Session 20: the same recipe with speed augmentation (`--augment-speed 2`, docs/training.md).
+    seeded("best-k 10 with speed augmentation ×2",
+           "runs/ood/{scene}_{pred}_l2_nogate_c4_8000_k10_sp2_s%d.safetensors")
+    seeded("best-k 10 with speed augmentation ×2, σ = 0.75",
+           "runs/noise/{scene}_{pred}_l2_nogate_c4_8000_k10_sp2_s%d-s0.75.safetensors")
 
 done = {}
 if a.append or a.table_only:
@@ -103,8 +110,8 @@ if not a.table_only:
                 f.write(json.dumps(row) + "\n")
 
 
-def avg(name):
-    rs = [done.get((name, s)) for s in SCENES]
+def avg(name, scenes=SCENES):
+    rs = [done.get((name, s)) for s in scenes]
     if any(r is None for r in rs):
         return None
     out = {"ade": statistics.mean(r["scene_protocol"]["ade"] for r in rs),
@@ -142,3 +149,10 @@ for base, vs in groups.items():
     if len(vs) > 1:
         mean = {k: statistics.mean(v[k] for v in vs) for k in vs[0]}
         print(line(f"**{base}, mean of {len(vs)} seeds**", mean))
+if a.per_scene:
+    for scene in SCENES:
+        print(f"\n{scene}:\n")
+        for name, *_ in rows:
+            v = avg(name, [scene])
+            if name.startswith(a.per_scene) and v is not None:
+                print(line(name, v))
