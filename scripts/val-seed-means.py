@@ -1,31 +1,32 @@
 #!/usr/bin/env python3
 """Seed means of issue 26's val scores: reads the JSON lines of scripts/ood-select.py (M = 200,
-pred 12) and prints, per recipe, noise draws and σ that every listed seed has, the seeds'
+pred 12 or --pred-len) and prints, per recipe, noise draws and σ that every listed seed has, the seeds'
 brier-minFDE_6 and the means of the columns the val rule reads (docs/results.md, "Third seeds").
 A run's σ = 1 file is runs/ood/<run>.safetensors; its σ copies are
 runs/noise/<run>-s<σ>[-sobol].safetensors (scripts/noise-copies.sh), and session 18's copies of
 the shipped seed 1, runs/noise/default-s<σ>.safetensors, count as all_12_l2_nogate_c4_8000_s1's.
 
-Usage: scripts/val-seed-means.py [--seeds 0,1,2] [--recipes k10_,] JSONL...
-  --recipes: the run-name infixes to list (`` for the session-18 recipe, `k10_`, `cos_`, ...).
+Usage: scripts/val-seed-means.py [--seeds 0,1,2] [--recipes k10_,] [--pred-len 8] JSONL...
+  --recipes: the run-name infixes to list (`` for the session-18 recipe, `k10_`, `k10_sp2_`, ...).
 Example: scripts/val-seed-means.py runs/ood/val.jsonl runs/ood/val-noise.jsonl runs/ood/val-noise-sobol.jsonl
 """
 import argparse, json, re
 
 p = argparse.ArgumentParser()
 p.add_argument("--seeds", default="0,1,2")
+p.add_argument("--pred-len", type=int, default=12)
 p.add_argument("--recipes", default=",k10_")
 p.add_argument("jsonl", nargs="+")
 a = p.parse_args()
 seeds = a.seeds.split(",")
 recipes = a.recipes.split(",")
-name = re.compile(r"all_12_l2_nogate_c4_8000_((?:[a-z0-9]+_)?)s(\d)(?:-s([\d.]+))?(-sobol)?\.safetensors$")
+name = re.compile(rf"all_{a.pred_len}_l2_nogate_c4_8000_((?:[a-z0-9]+_)*)s(\d)(?:-s([\d.]+))?(-sobol)?\.safetensors$")
 
 rows = {}
 for path in a.jsonl:
     for line in open(path):
         r = json.loads(line)
-        if r.get("draws") != 200 or r.get("pred_len", 12) != 12:
+        if r.get("draws") != 200 or r.get("pred_len", 12) != a.pred_len:
             continue
         model = re.sub(r"runs/noise/default-s([\d.]+)\.safetensors$",
                        r"runs/noise/all_12_l2_nogate_c4_8000_s1-s\1.safetensors", r["model"])
@@ -47,7 +48,7 @@ for key in order:
     if any(v is None for v in per):
         continue
     mean = [sum(v[i] for v in per) / len(per) for i in range(7)]
-    label = {"": "session 18 (best-k 20)", "k10_": "best-k 10"}.get(key[0], key[0].rstrip("_"))
+    label = {"": "session 18 (best-k 20)", "k10_": "best-k 10", "k10_sp2_": "best-k 10, speed augmentation ×2"}.get(key[0], key[0].rstrip("_"))
     print(f"| {label} | {key[1]} | {key[2]} | {' / '.join(f'{v[0]:.3f}' for v in per)} | "
           f"{mean[0]:.4f} | {mean[1]:.3f} / {mean[2]:.3f} | {mean[3]:.3f} / {mean[4]:.4f} | "
           f"{mean[5]:.3f} / {mean[6]:.3f} |")
