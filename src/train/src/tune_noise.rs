@@ -160,6 +160,18 @@ pub fn run(args: &TuneNoiseArgs) -> Result<()> {
     Ok(())
 }
 
+/// The version of a copy sampling with σ and `draws`: `<version>-noise<σ>[-sobol]`, where a
+/// version that already ends so (a tuned file tuned again) has that ending replaced.
+fn tuned_version(version: &str, sigma: f32, draws: NoiseDraws) -> String {
+    let plain = version.strip_suffix("-sobol").unwrap_or(version);
+    let base = match plain.rsplit_once("-noise") {
+        Some((base, s)) if s.parse::<f32>().is_ok() => base,
+        _ => plain,
+    };
+    let sobol = if draws.is_iid() { "" } else { "-sobol" };
+    format!("{base}-noise{sigma}{sobol}")
+}
+
 /// Writes `file` with `best`'s σ, the search in its recipe and its metrics measured again.
 fn write_tuned(
     file: &ModelFile,
@@ -169,10 +181,7 @@ fn write_tuned(
     args: &TuneNoiseArgs,
 ) -> Result<()> {
     let (mut manifest, bytes) = with_noise_std(file, best.noise_std, args.draws)?;
-    manifest.version = format!("{}-noise{}", manifest.version, best.noise_std);
-    if !args.draws.is_iid() {
-        manifest.version.push_str("-sobol");
-    }
+    manifest.version = tuned_version(&manifest.version, best.noise_std, args.draws);
     let seed = manifest.training.as_ref().map_or(0, |t| t.seed);
     let test_stream = args
         .dataset
@@ -246,6 +255,19 @@ mod tests {
         assert_eq!(m0.config["noise_std"], 0.25);
         assert_ne!(forecast(&cold)?, original, "another σ gives other samples");
         Ok(())
+    }
+
+    #[test]
+    fn a_tuned_copy_of_a_tuned_file_replaces_its_version_suffix() {
+        let v = |version, sigma, draws| tuned_version(version, sigma, draws);
+        assert_eq!(v("17-s0", 0.75, NoiseDraws::Iid), "17-s0-noise0.75");
+        assert_eq!(v("17-s0-noise0.85", 0.75, NoiseDraws::Iid), "17-s0-noise0.75");
+        assert_eq!(
+            v("17-s0-noise0.85-sobol", 0.6, NoiseDraws::Sobol),
+            "17-s0-noise0.6-sobol"
+        );
+        assert_eq!(v("17-s0-noise0.6-sobol", 1.0, NoiseDraws::Iid), "17-s0-noise1");
+        assert_eq!(v("17-noisy", 1.0, NoiseDraws::Iid), "17-noisy-noise1");
     }
 
     #[test]
