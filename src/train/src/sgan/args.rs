@@ -169,8 +169,8 @@ pub struct SganArgs {
     #[arg(long)]
     pub augment: bool,
     /// With `--augment`, also scale every training scene about the origin by a factor drawn
-    /// log-uniformly in [1/this, this]: every speed and distance times the factor (1 = off).
-    /// Scenes differ in speed per step by up to 3× (docs/training.md, "Speed augmentation").
+    /// log-uniformly in [1/this, this]: every speed and distance times the factor (1 = off;
+    /// why: docs/training.md, "The CV-residual recipe").
     #[arg(long, default_value_t = 1.0, requires = "augment", value_parser = scale_at_least_one)]
     #[serde(skip_serializing_if = "is_one")]
     pub augment_speed: f64,
