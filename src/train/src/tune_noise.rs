@@ -261,12 +261,18 @@ mod tests {
     fn a_tuned_copy_of_a_tuned_file_replaces_its_version_suffix() {
         let v = |version, sigma, draws| tuned_version(version, sigma, draws);
         assert_eq!(v("17-s0", 0.75, NoiseDraws::Iid), "17-s0-noise0.75");
-        assert_eq!(v("17-s0-noise0.85", 0.75, NoiseDraws::Iid), "17-s0-noise0.75");
+        assert_eq!(
+            v("17-s0-noise0.85", 0.75, NoiseDraws::Iid),
+            "17-s0-noise0.75"
+        );
         assert_eq!(
             v("17-s0-noise0.85-sobol", 0.6, NoiseDraws::Sobol),
             "17-s0-noise0.6-sobol"
         );
-        assert_eq!(v("17-s0-noise0.6-sobol", 1.0, NoiseDraws::Iid), "17-s0-noise1");
+        assert_eq!(
+            v("17-s0-noise0.6-sobol", 1.0, NoiseDraws::Iid),
+            "17-s0-noise1"
+        );
         assert_eq!(v("17-noisy", 1.0, NoiseDraws::Iid), "17-noisy-noise1");
     }
 

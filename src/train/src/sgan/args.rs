@@ -174,6 +174,11 @@ pub struct SganArgs {
     #[arg(long, default_value_t = 1.0, requires = "augment", value_parser = scale_at_least_one)]
     #[serde(skip_serializing_if = "is_one")]
     pub augment_speed: f64,
+    /// With `--augment-speed`, leave the café's training windows at their own scale (only the
+    /// ETH/UCY windows are scaled).
+    #[arg(long, requires = "augment_speed")]
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub augment_speed_skip_cafe: bool,
     /// Add the JRDB café's train windows to training and its val windows to validation (the
     /// café split in time, `neurosym_core::cafe_windows`), repeated this many times in the
     /// training set (0 = ETH/UCY only, as before).

@@ -118,7 +118,7 @@ fn load_splits(args: &SganArgs, wcfg: WindowConfig) -> Result<Splits> {
 }
 
 /// Where café windows say they come from: not one of the ETH/UCY files.
-const CAFE_SOURCE: usize = usize::MAX;
+pub(crate) const CAFE_SOURCE: usize = usize::MAX;
 
 /// Adds the café's train windows (`repeat` times) and val windows to `splits` (the café's test
 /// windows stay out: they are only for reporting).

@@ -11,7 +11,7 @@ use clap::ValueEnum;
 use neurosym_core::dataset::EthUcyScene;
 use neurosym_core::metrics::Protocol;
 use neurosym_core::rng::Rng;
-use neurosym_core::window::WindowConfig;
+use neurosym_core::window::{SceneWindow, WindowConfig};
 use neurosym_nets::loader::predictor_from_bytes;
 use neurosym_nets::model_file::{FORMAT_VERSION, Manifest, TrainingInfo};
 use neurosym_nets::predictor::Architecture;
@@ -20,7 +20,7 @@ use serde::{Deserialize, Serialize};
 
 use super::args::{Backend, DiscriminatorArg, KeepArg, SganArgs};
 use super::best::BestState;
-use super::data::SganData;
+use super::data::{CAFE_SOURCE, SganData};
 use super::fast_step::FastStep;
 use super::models::Models;
 use super::schedule::cosine_lr;
@@ -151,6 +151,16 @@ impl SganTrainer {
         &self.models
     }
 
+    /// The `--augment-speed` factor bound of window `w`: 1 (no scale) for a café window under
+    /// `--augment-speed-skip-cafe`.
+    fn speed_range(&self, w: &SceneWindow) -> f64 {
+        if self.args.augment_speed_skip_cafe && w.source == CAFE_SOURCE {
+            1.0
+        } else {
+            self.args.augment_speed
+        }
+    }
+
     /// The next batch of training scenes from `loader`, as tensors.
     fn next_batch(&self, loader: &mut Loader, rng: &mut Rng) -> Result<Batch> {
         let idx = loader.next_batch(rng);
@@ -161,7 +171,7 @@ impl SganTrainer {
         let moved: Vec<Sample> = batch
             .iter()
             .map(|s| Sample {
-                window: Transform::draw(rng, self.args.augment_speed).window(&s.window),
+                window: Transform::draw(rng, self.speed_range(&s.window)).window(&s.window),
                 weights: s.weights.clone(),
             })
             .collect();
@@ -202,6 +212,9 @@ impl SganTrainer {
         }
         if a.augment_speed > 1.0 {
             recipe.insert("augment_speed".into(), serde_json::json!(a.augment_speed));
+        }
+        if a.augment_speed_skip_cafe {
+            recipe.insert("augment_speed_skip_cafe".into(), serde_json::json!(true));
         }
         if let Some(lr) = a.g_lr_final {
             recipe.insert("g_lr_final".into(), serde_json::json!(lr));

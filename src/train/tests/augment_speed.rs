@@ -1,0 +1,108 @@
+//! `--augment-speed` end to end: it changes what a run learns, its off value reproduces a plain
+//! `--augment` run bit for bit, the café switch scales only the ETH/UCY windows, and the recipe
+//! records both.
+
+mod common;
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use common::{TestResult, run_ok, tensors};
+use neurosym_nets::model_file::read_model_file;
+
+/// A tiny augmented run (8 iterations) plus `extra` flags, into `out`: batches of 4 of 24 zara1
+/// windows, or with `cafe` batches of 64 of every zara1 leave-one-out train window and the café's
+/// (`--max-windows` would cut the café's, which come last).
+fn train(out: &Path, cafe: bool, extra: &[&str]) -> TestResult {
+    let mut args = vec![
+        "sgan",
+        "--arch",
+        "neurosym-sgan",
+        "--dataset",
+        "zara1",
+        "--pred-len",
+        "8",
+        "--iterations",
+        "8",
+        "--best-k",
+        "3",
+        "--final-eval",
+        "none",
+        "--quiet",
+        "--seed",
+        "5",
+        "--qtc-threshold",
+        "0.01",
+        "--augment",
+    ];
+    if cafe {
+        args.extend([
+            "--cafe-repeat",
+            "1",
+            "--batch-size",
+            "64",
+            "--val-every",
+            "8",
+        ]);
+    } else {
+        args.extend(["--batch-size", "4", "--max-windows", "24"]);
+    }
+    args.extend(extra);
+    run_ok(common::train_cmd(&args, out))
+}
+
+/// A manifest's `training.recipe`.
+type Recipe = BTreeMap<String, serde_json::Value>;
+
+/// `training.recipe` of the model file at `path`.
+fn recipe(path: &Path) -> Result<Recipe, Box<dyn std::error::Error>> {
+    let manifest = read_model_file(path)?.manifest;
+    Ok(manifest.training.ok_or("no training info")?.recipe)
+}
+
+#[test]
+fn speed_augmentation_changes_the_run_and_is_off_at_one() -> TestResult {
+    let dir = tempfile::tempdir()?;
+    let (plain, one, two) = (
+        dir.path().join("plain.safetensors"),
+        dir.path().join("one.safetensors"),
+        dir.path().join("two.safetensors"),
+    );
+    train(&plain, false, &[])?;
+    train(&one, false, &["--augment-speed", "1"])?;
+    train(&two, false, &["--augment-speed", "2"])?;
+    assert_eq!(tensors(&plain)?, tensors(&one)?, "F = 1 is the plain run");
+    assert_ne!(
+        tensors(&plain)?,
+        tensors(&two)?,
+        "F = 2 trains on other scenes"
+    );
+    assert!(recipe(&plain)?.get("augment_speed").is_none());
+    assert_eq!(recipe(&two)?["augment_speed"], 2.0);
+    Ok(())
+}
+
+#[test]
+fn the_cafe_switch_scales_only_the_eth_ucy_windows() -> TestResult {
+    let dir = tempfile::tempdir()?;
+    let path = |n: &str| dir.path().join(format!("{n}.safetensors"));
+    // Without café windows the switch has nothing to leave out: the same run.
+    train(&path("a"), false, &["--augment-speed", "2"])?;
+    train(
+        &path("b"),
+        false,
+        &["--augment-speed", "2", "--augment-speed-skip-cafe"],
+    )?;
+    assert_eq!(tensors(&path("a"))?, tensors(&path("b"))?);
+    // With them it changes what the café windows look like, so the run.
+    train(&path("c"), true, &["--augment-speed", "2"])?;
+    train(
+        &path("d"),
+        true,
+        &["--augment-speed", "2", "--augment-speed-skip-cafe"],
+    )?;
+    assert_ne!(tensors(&path("c"))?, tensors(&path("d"))?);
+    assert_eq!(recipe(&path("d"))?["augment_speed_skip_cafe"], true);
+    assert!(recipe(&path("c"))?.get("augment_speed_skip_cafe").is_none());
+    Ok(())
+}
