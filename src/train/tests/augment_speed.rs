@@ -77,7 +77,7 @@ fn speed_augmentation_changes_the_run_and_is_off_at_one() -> TestResult {
         tensors(&two)?,
         "F = 2 trains on other scenes"
     );
-    assert!(recipe(&plain)?.get("augment_speed").is_none());
+    assert!(!recipe(&plain)?.contains_key("augment_speed"));
     assert_eq!(recipe(&two)?["augment_speed"], 2.0);
     Ok(())
 }
@@ -103,6 +103,6 @@ fn the_cafe_switch_scales_only_the_eth_ucy_windows() -> TestResult {
     )?;
     assert_ne!(tensors(&path("c"))?, tensors(&path("d"))?);
     assert_eq!(recipe(&path("d"))?["augment_speed_skip_cafe"], true);
-    assert!(recipe(&path("c"))?.get("augment_speed_skip_cafe").is_none());
+    assert!(!recipe(&path("c"))?.contains_key("augment_speed_skip_cafe"));
     Ok(())
 }
