@@ -86,22 +86,19 @@ fn speed_augmentation_changes_the_run_and_is_off_at_one() -> TestResult {
 fn the_cafe_switch_scales_only_the_eth_ucy_windows() -> TestResult {
     let dir = tempfile::tempdir()?;
     let path = |n: &str| dir.path().join(format!("{n}.safetensors"));
-    // Without café windows the switch has nothing to leave out: the same run.
-    train(&path("a"), false, &["--augment-speed", "2"])?;
-    train(
-        &path("b"),
-        false,
-        &["--augment-speed", "2", "--augment-speed-skip-cafe"],
-    )?;
-    assert_eq!(tensors(&path("a"))?, tensors(&path("b"))?);
-    // With them it changes what the café windows look like, so the run.
-    train(&path("c"), true, &["--augment-speed", "2"])?;
-    train(
-        &path("d"),
-        true,
-        &["--augment-speed", "2", "--augment-speed-skip-cafe"],
-    )?;
-    assert_ne!(tensors(&path("c"))?, tensors(&path("d"))?);
+    // Without café windows the switch has nothing to leave out: the same run. With them it
+    // changes what the café windows look like, so the run.
+    for (cafe, plain, skip) in [(false, "a", "b"), (true, "c", "d")] {
+        let sp2 = ["--augment-speed", "2"];
+        train(&path(plain), cafe, &sp2)?;
+        train(
+            &path(skip),
+            cafe,
+            &[&sp2[..], &["--augment-speed-skip-cafe"]].concat(),
+        )?;
+        let same = tensors(&path(plain))? == tensors(&path(skip))?;
+        assert_eq!(same, !cafe, "café windows in the run: {cafe}");
+    }
     assert_eq!(recipe(&path("d"))?["augment_speed_skip_cafe"], true);
     assert!(!recipe(&path("c"))?.contains_key("augment_speed_skip_cafe"));
     Ok(())
