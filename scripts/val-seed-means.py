@@ -48,7 +48,8 @@ for key in order:
     if any(v is None for v in per):
         continue
     mean = [sum(v[i] for v in per) / len(per) for i in range(7)]
-    label = {"": "session 18 (best-k 20)", "k10_": "best-k 10", "k10_sp2_": "best-k 10, speed augmentation ×2"}.get(key[0], key[0].rstrip("_"))
+    label = {"": "session 18 (best-k 20)", "k10_": "best-k 10", "k10_sp2_": "best-k 10, speed augmentation ×2",
+             "k10_sp2c_": "best-k 10, speed augmentation ×2, café unscaled"}.get(key[0], key[0].rstrip("_"))
     print(f"| {label} | {key[1]} | {key[2]} | {' / '.join(f'{v[0]:.3f}' for v in per)} | "
           f"{mean[0]:.4f} | {mean[1]:.3f} / {mean[2]:.3f} | {mean[3]:.3f} / {mean[4]:.4f} | "
           f"{mean[5]:.3f} / {mean[6]:.3f} |")
