@@ -1,6 +1,7 @@
 //! Training-time augmentation of scene windows: a random rotation of the whole scene (full
 //! circle) and, with probability 1/2, a mirror image (y → −y before the rotation); optionally
-//! a random scale (`--augment-speed F`: a factor log-uniform in [1/F, F]).
+//! a random scale (`--augment-speed F`: a factor log-uniform in [1/F, F], or in [1, F] with
+//! `--augment-speed-up-only`).
 //!
 //! Rotation and mirror keep every distance, speed and (mirror aside) every turn of the scene, so
 //! the QTC states behind the NeuroSyM weights are unchanged: QTC_C compares distances and sides,
@@ -29,11 +30,18 @@ impl Transform {
     /// `max_scale` > 1, a scale log-uniform in [1/max_scale, max_scale] (with `max_scale` = 1 no
     /// third draw: the same transforms as before the option existed).
     pub fn draw(rng: &mut Rng, max_scale: f64) -> Self {
+        let l = max_scale.ln();
+        Self::draw_log_scale(rng, -l, l)
+    }
+
+    /// Draws a transform as [`Transform::draw`] does, with the scale's logarithm uniform in
+    /// [`ln_low`, `ln_high`] when `ln_high` > `ln_low` (else no third draw and a scale of 1):
+    /// `-ln F, ln F` is `--augment-speed F`, `0, ln F` its `--augment-speed-up-only`.
+    pub fn draw_log_scale(rng: &mut Rng, ln_low: f64, ln_high: f64) -> Self {
         let angle = rng.uniform(0.0, std::f64::consts::TAU);
         let mirror = rng.uniform(0.0, 1.0) < 0.5;
-        let scale = if max_scale > 1.0 {
-            let l = max_scale.ln();
-            rng.uniform(-l, l).exp()
+        let scale = if ln_high > ln_low {
+            rng.uniform(ln_low, ln_high).exp()
         } else {
             1.0
         };
@@ -153,5 +161,24 @@ mod tests {
                 "no angle in quadrant {q}"
             );
         }
+    }
+
+    /// Up only: every factor in [1, F], spread over it; the angle and mirror are drawn as for
+    /// the symmetric range, so the two differ only in the scale.
+    #[test]
+    fn up_only_scales_never_slow_a_scene() {
+        let (mut a, mut b) = (Rng::new(9), Rng::new(9));
+        let mut above_sqrt2 = 0;
+        for _ in 0..200 {
+            let up = Transform::draw_log_scale(&mut a, 0.0, 2f64.ln());
+            let both = Transform::draw(&mut b, 2.0);
+            assert!((1.0..=2.0).contains(&up.scale), "scale {}", up.scale);
+            above_sqrt2 += usize::from(up.scale > 2f64.sqrt());
+            assert_eq!((up.angle, up.mirror), (both.angle, both.mirror));
+        }
+        assert!(
+            (60..140).contains(&above_sqrt2),
+            "{above_sqrt2} of 200 above √2"
+        );
     }
 }

@@ -1,6 +1,6 @@
 //! `--augment-speed` end to end: it changes what a run learns, its off value reproduces a plain
-//! `--augment` run bit for bit, the café switch scales only the ETH/UCY windows, and the recipe
-//! records both.
+//! `--augment` run bit for bit, the café switch scales only the ETH/UCY windows, up-only draws
+//! other scales, and the recipe records each.
 
 mod common;
 
@@ -101,5 +101,24 @@ fn the_cafe_switch_scales_only_the_eth_ucy_windows() -> TestResult {
     }
     assert_eq!(recipe(&path("d"))?["augment_speed_skip_cafe"], true);
     assert!(!recipe(&path("c"))?.contains_key("augment_speed_skip_cafe"));
+    Ok(())
+}
+
+#[test]
+fn up_only_changes_the_run_and_is_recorded() -> TestResult {
+    let dir = tempfile::tempdir()?;
+    let (both, up) = (
+        dir.path().join("both.safetensors"),
+        dir.path().join("up.safetensors"),
+    );
+    train(&both, false, &["--augment-speed", "2"])?;
+    train(
+        &up,
+        false,
+        &["--augment-speed", "2", "--augment-speed-up-only"],
+    )?;
+    assert_ne!(tensors(&both)?, tensors(&up)?, "other scales, another run");
+    assert_eq!(recipe(&up)?["augment_speed_up_only"], true);
+    assert!(!recipe(&both)?.contains_key("augment_speed_up_only"));
     Ok(())
 }

@@ -179,6 +179,11 @@ pub struct SganArgs {
     #[arg(long, requires = "augment_speed")]
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub augment_speed_skip_cafe: bool,
+    /// With `--augment-speed F`, scale up only: factors log-uniform in [1, F], so no training
+    /// scene is slowed down (docs/training.md, "The CV-residual recipe").
+    #[arg(long, requires = "augment_speed")]
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub augment_speed_up_only: bool,
     /// Add the JRDB café's train windows to training and its val windows to validation (the
     /// café split in time, `neurosym_core::cafe_windows`), repeated this many times in the
     /// training set (0 = ETH/UCY only, as before).

@@ -151,14 +151,20 @@ impl SganTrainer {
         &self.models
     }
 
-    /// The `--augment-speed` factor bound of window `w`: 1 (no scale) for a café window under
-    /// `--augment-speed-skip-cafe`.
-    fn speed_range(&self, w: &SceneWindow) -> f64 {
+    /// The augmentation of window `w`: its scale factor's logarithm uniform in `[-ln F, ln F]`
+    /// (`--augment-speed F`), in `[0, ln F]` under `--augment-speed-up-only`, and no scale for a
+    /// café window under `--augment-speed-skip-cafe`.
+    fn draw_transform(&self, rng: &mut Rng, w: &SceneWindow) -> Transform {
         if self.args.augment_speed_skip_cafe && w.source == CAFE_SOURCE {
-            1.0
-        } else {
-            self.args.augment_speed
+            return Transform::draw(rng, 1.0);
         }
+        let l = self.args.augment_speed.ln();
+        let low = if self.args.augment_speed_up_only {
+            0.0
+        } else {
+            -l
+        };
+        Transform::draw_log_scale(rng, low, l)
     }
 
     /// The next batch of training scenes from `loader`, as tensors.
@@ -171,7 +177,7 @@ impl SganTrainer {
         let moved: Vec<Sample> = batch
             .iter()
             .map(|s| Sample {
-                window: Transform::draw(rng, self.speed_range(&s.window)).window(&s.window),
+                window: self.draw_transform(rng, &s.window).window(&s.window),
                 weights: s.weights.clone(),
             })
             .collect();
@@ -215,6 +221,9 @@ impl SganTrainer {
         }
         if a.augment_speed_skip_cafe {
             recipe.insert("augment_speed_skip_cafe".into(), serde_json::json!(true));
+        }
+        if a.augment_speed_up_only {
+            recipe.insert("augment_speed_up_only".into(), serde_json::json!(true));
         }
         if let Some(lr) = a.g_lr_final {
             recipe.insert("g_lr_final".into(), serde_json::json!(lr));
