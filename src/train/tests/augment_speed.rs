@@ -14,39 +14,15 @@ use neurosym_nets::model_file::read_model_file;
 /// windows, or with `cafe` batches of 64 of every zara1 leave-one-out train window and the café's
 /// (`--max-windows` would cut the café's, which come last).
 fn train(out: &Path, cafe: bool, extra: &[&str]) -> TestResult {
-    let mut args = vec![
-        "sgan",
-        "--arch",
-        "neurosym-sgan",
-        "--dataset",
-        "zara1",
-        "--pred-len",
-        "8",
-        "--iterations",
-        "8",
-        "--best-k",
-        "3",
-        "--final-eval",
-        "none",
-        "--quiet",
-        "--seed",
-        "5",
-        "--qtc-threshold",
-        "0.01",
-        "--augment",
-    ];
-    if cafe {
-        args.extend([
-            "--cafe-repeat",
-            "1",
-            "--batch-size",
-            "64",
-            "--val-every",
-            "8",
-        ]);
+    let mut args: Vec<&str> = "sgan --arch neurosym-sgan --dataset zara1 --pred-len 8 \
+        --iterations 8 --best-k 3 --final-eval none --quiet --seed 5 --qtc-threshold 0.01 --augment"
+        .split_whitespace()
+        .collect();
+    args.extend(if cafe {
+        "--cafe-repeat 1 --batch-size 64 --val-every 8".split_whitespace()
     } else {
-        args.extend(["--batch-size", "4", "--max-windows", "24"]);
-    }
+        "--batch-size 4 --max-windows 24".split_whitespace()
+    });
     args.extend(extra);
     run_ok(common::train_cmd(&args, out))
 }
