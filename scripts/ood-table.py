@@ -77,6 +77,10 @@ if a.pred == 12:
            "runs/ood/{scene}_{pred}_l2_nogate_c4_8000_k10_sp2_s%d.safetensors")
     seeded("best-k 10 with speed augmentation ×2, σ = 0.75",
            "runs/noise/{scene}_{pred}_l2_nogate_c4_8000_k10_sp2_s%d-s0.75.safetensors")
+    # Session 21: up only on the ETH/UCY windows, the café's unscaled (`--augment-speed-up-only
+    # --augment-speed-skip-cafe`), sampling with σ = 0.6: the default since session 21.
+    seeded("up-only speed augmentation, σ = 0.6 (the default since session 21)",
+           "runs/noise/{scene}_{pred}_l2_nogate_c4_8000_k10_spu2c_s%d-s0.6.safetensors")
 
 done = {}
 if a.append or a.table_only:
