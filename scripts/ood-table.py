@@ -70,7 +70,7 @@ if a.pred == 12:
     # Session 19: the recipe the val rule picked over three seeds (best-k 10), as trained and
     # sampling with its σ (0.75); the default since session 19 (default-8 is not: docs/results.md).
     seeded("best-k 10 recipe", "runs/ood/{scene}_{pred}_l2_nogate_c4_8000_k10_s%d.safetensors")
-    seeded("best-k 10 recipe sampling with σ = 0.75 (the default since session 19)",
+    seeded("best-k 10 recipe sampling with σ = 0.75 (the default in sessions 19–20)",
            "runs/noise/{scene}_{pred}_l2_nogate_c4_8000_k10_s%d-s0.75.safetensors")
     # Session 20: the same recipe with speed augmentation (`--augment-speed 2`, docs/training.md).
     seeded("best-k 10 with speed augmentation ×2",
