@@ -12,6 +12,9 @@
 //! - [`ClusterRule::KMeans`]: the farthest-point centres, then Lloyd's iterations (assign to the
 //!   nearest centre, move each centre to its members' mean) until no draw changes cluster, at most
 //!   [`KMEANS_ITERATIONS`] times.
+//! - [`ClusterRule::MinRisk`]: centres picked greedily among the draws to minimise the expected
+//!   brier-minFDE of the modes were the truth one of the draws (module [`risk`]); it stops
+//!   before K when one more centre would not lower that risk.
 //!
 //! Distances are on the whole path (the mean of the per-step squared distances) or on the
 //! endpoint only ([`ClusterSpace`]). A mode's path is its cluster's mean path or the member
@@ -26,6 +29,8 @@ use serde::{Deserialize, Serialize};
 use crate::track::Point;
 use crate::{Error, Result};
 
+mod risk;
+
 /// Lloyd's iterations at most ([`ClusterRule::KMeans`]).
 pub const KMEANS_ITERATIONS: usize = 20;
 
@@ -38,6 +43,8 @@ pub enum ClusterRule {
     FarthestPoint,
     /// Farthest-point initialisation, then k-means (Lloyd) iterations.
     KMeans,
+    /// Greedy centres (draws) that minimise the draws' expected brier-minFDE.
+    MinRisk,
 }
 
 /// What the distance between two draws looks at.
@@ -109,7 +116,10 @@ pub fn agent_modes(draws: &[Point], steps: usize, cfg: &ModeConfig) -> Result<Ve
     }
     let paths: Vec<&[Point]> = draws.chunks(steps).collect();
     let features: Vec<Vec<f64>> = paths.iter().map(|p| feature(p, cfg.space)).collect();
-    let mut centres = farthest_point_centres(&features, cfg.k);
+    let mut centres = match cfg.rule {
+        ClusterRule::MinRisk => risk::min_risk_centres(&features, cfg.k),
+        _ => farthest_point_centres(&features, cfg.k),
+    };
     let mut assign = assign_nearest(&features, &centres);
     if cfg.rule == ClusterRule::KMeans {
         for _ in 0..KMEANS_ITERATIONS {
@@ -223,7 +233,7 @@ fn feature(path: &[Point], space: ClusterSpace) -> Vec<f64> {
     points.iter().flat_map(|p| [p[0], p[1]]).collect()
 }
 
-fn sq_dist(a: &[f64], b: &[f64]) -> f64 {
+pub(crate) fn sq_dist(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
 }
 
@@ -323,7 +333,7 @@ macro_rules! text_enum {
     };
 }
 
-text_enum!(ClusterRule, "cluster rule", ClusterRule::FarthestPoint => "farthest-point", ClusterRule::KMeans => "k-means");
+text_enum!(ClusterRule, "cluster rule", ClusterRule::FarthestPoint => "farthest-point", ClusterRule::KMeans => "k-means", ClusterRule::MinRisk => "min-risk");
 text_enum!(ClusterSpace, "cluster space", ClusterSpace::Path => "path", ClusterSpace::Endpoint => "endpoint");
 text_enum!(Representative, "representative", Representative::Mean => "mean", Representative::Medoid => "medoid");
 
@@ -356,7 +366,11 @@ mod tests {
 
     #[test]
     fn two_groups_give_two_modes_with_their_shares() -> Result<()> {
-        for rule in [ClusterRule::FarthestPoint, ClusterRule::KMeans] {
+        for rule in [
+            ClusterRule::FarthestPoint,
+            ClusterRule::KMeans,
+            ClusterRule::MinRisk,
+        ] {
             let modes = agent_modes(&two_groups(20, 15), 3, &cfg(2, rule))?;
             assert_eq!(modes.len(), 2, "{rule}");
             assert!((modes[0].confidence - 0.75).abs() < 1e-12, "{rule}");
@@ -431,7 +445,7 @@ mod tests {
         assert!(agent_modes(&draws, 3, &cfg(0, ClusterRule::KMeans)).is_err());
         assert!(agent_modes(&draws, 5, &cfg(2, ClusterRule::KMeans)).is_err());
         assert!(agent_modes(&[], 3, &cfg(2, ClusterRule::KMeans)).is_err());
-        for s in ["farthest-point", "k-means"] {
+        for s in ["farthest-point", "k-means", "min-risk"] {
             assert_eq!(
                 s.parse::<ClusterRule>().map(|r| r.to_string()).ok(),
                 Some(s.into())
