@@ -1,7 +1,8 @@
 //! Per-person modes through the server: K paths with confidences per agent, reduced from M
 //! seeded draws, in both codecs; the same seed gives the same modes; bad mode options are
-//! `bad_request`; the built-in fans are served.
+//! `bad_request`; the built-in fans are served; the server's `[modes] rule` picks the reduction.
 
+use neurosym_core::modes::ClusterRule;
 use neurosym_e2e::{TestServer, crowd_with, start_server, test_config};
 use neurosym_proto::{Codec, ErrorCode, Forecast, Snapshot};
 
@@ -102,4 +103,50 @@ async fn bad_mode_options_are_bad_requests() -> TestResult {
         );
     }
     server.stop().await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_min_risk_rule_is_served_from_the_config() -> TestResult {
+    let dir = tempfile::tempdir()?;
+    let request = with_modes("r", Some(6), Some(60));
+    let farthest = start_server(test_config(dir.path())).await?;
+    let by_default = forecast(&farthest, "cv", &request, Codec::Json).await?;
+    farthest.stop().await?;
+    let mut config = test_config(dir.path());
+    config.modes.rule = ClusterRule::MinRisk;
+    let min_risk = start_server(config).await?;
+    let f = forecast(&min_risk, "cv", &request, Codec::Json).await?;
+    assert_eq!(
+        f.agents.iter().map(|a| &a.samples).collect::<Vec<_>>(),
+        by_default
+            .agents
+            .iter()
+            .map(|a| &a.samples)
+            .collect::<Vec<_>>(),
+        "the rule changes the reduction, not the draws"
+    );
+    for a in &f.agents {
+        let sum: f64 = a.modes.iter().map(|m| m.confidence).sum();
+        assert!(
+            (sum - 1.0).abs() < 1e-9,
+            "{}: confidences sum to {sum}",
+            a.id
+        );
+        assert_eq!(
+            a.modes.len(),
+            6,
+            "{}: K filled from 60 distinct draws",
+            a.id
+        );
+    }
+    assert_ne!(
+        f.agents.iter().map(|a| &a.modes).collect::<Vec<_>>(),
+        by_default
+            .agents
+            .iter()
+            .map(|a| &a.modes)
+            .collect::<Vec<_>>(),
+        "min-risk picks other centres than farthest-point"
+    );
+    min_risk.stop().await
 }
