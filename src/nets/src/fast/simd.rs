@@ -304,9 +304,10 @@ mod tests {
         }
     }
 
-    /// The dispatched gemm against a naive triple loop, on sizes that hit every tile and tail.
+    /// Both gemms (the left operand row-major and transposed), dispatched and portable, against
+    /// a naive triple loop, on sizes that hit every tile and tail of either.
     #[test]
-    fn gemm_matches_naive() {
+    fn gemm_matches_naive_in_both_layouts() {
         for &(m, kd, n) in &[
             (1, 1, 1),
             (5, 3, 7),
@@ -315,31 +316,20 @@ mod tests {
             (13, 512, 8),
             (6, 40, 64),
             (3, 7, 25),
-        ] {
-            let (a, bt, init) = (data(m * kd, 1), data(kd * n, 2), data(m * n, 3));
-            check_gemm(
-                (m, kd, n),
-                |i, kk| a[i * kd + kk],
-                &bt,
-                &init,
-                [&|out| gemm_acc(&a, m, kd, &bt, n, out), &|out| {
-                    k::gemm_acc::<false, 4>(&a, m, kd, &bt, n, out)
-                }],
-            );
-        }
-    }
-
-    /// The transposed gemm against a naive loop, on sizes that hit every tile and tail.
-    #[test]
-    fn gemm_tn_matches_naive() {
-        for &(m, kd, n) in &[
-            (1, 1, 1),
-            (5, 3, 7),
             (128, 9, 32),
             (512, 13, 24),
             (9, 4, 17),
         ] {
-            let (a, b, init) = (data(kd * m, 8), data(kd * n, 9), data(m * n, 10));
+            let (a, b, init) = (data(m * kd, 1), data(kd * n, 2), data(m * n, 3));
+            check_gemm(
+                (m, kd, n),
+                |i, kk| a[i * kd + kk],
+                &b,
+                &init,
+                [&|out| gemm_acc(&a, m, kd, &b, n, out), &|out| {
+                    k::gemm_acc::<false, 4>(&a, m, kd, &b, n, out)
+                }],
+            );
             check_gemm(
                 (m, kd, n),
                 |i, kk| a[kk * m + i],
