@@ -116,16 +116,16 @@ async fn the_min_risk_rule_is_served_from_the_config() -> TestResult {
     config.modes.rule = ClusterRule::MinRisk;
     let min_risk = start_server(config).await?;
     let f = forecast(&min_risk, "cv", &request, Codec::Json).await?;
-    assert_eq!(
-        f.agents.iter().map(|a| &a.samples).collect::<Vec<_>>(),
-        by_default
-            .agents
-            .iter()
-            .map(|a| &a.samples)
-            .collect::<Vec<_>>(),
-        "the rule changes the reduction, not the draws"
-    );
-    for a in &f.agents {
+    for (a, b) in f.agents.iter().zip(&by_default.agents) {
+        assert_eq!(
+            a.samples, b.samples,
+            "the rule changes the reduction, not the draws"
+        );
+        assert_ne!(
+            a.modes, b.modes,
+            "{}: other centres than farthest-point",
+            a.id
+        );
         let sum: f64 = a.modes.iter().map(|m| m.confidence).sum();
         assert!(
             (sum - 1.0).abs() < 1e-9,
@@ -139,14 +139,5 @@ async fn the_min_risk_rule_is_served_from_the_config() -> TestResult {
             a.id
         );
     }
-    assert_ne!(
-        f.agents.iter().map(|a| &a.modes).collect::<Vec<_>>(),
-        by_default
-            .agents
-            .iter()
-            .map(|a| &a.modes)
-            .collect::<Vec<_>>(),
-        "min-risk picks other centres than farthest-point"
-    );
     min_risk.stop().await
 }
