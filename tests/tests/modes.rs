@@ -4,7 +4,7 @@
 
 use neurosym_core::modes::ClusterRule;
 use neurosym_e2e::{TestServer, crowd_with, start_server, test_config};
-use neurosym_proto::{Codec, ErrorCode, Forecast, Snapshot};
+use neurosym_proto::{AgentForecast, Codec, ErrorCode, Forecast, Snapshot};
 
 type TestResult = anyhow::Result<()>;
 
@@ -27,6 +27,23 @@ async fn forecast(
         .map_err(|e| anyhow::anyhow!("expected a forecast, got {e}"))
 }
 
+/// An agent's mode confidences sum to 1, highest first.
+fn assert_confidences(a: &AgentForecast) {
+    let sum: f64 = a.modes.iter().map(|m| m.confidence).sum();
+    assert!(
+        (sum - 1.0).abs() < 1e-9,
+        "{}: confidences sum to {sum}",
+        a.id
+    );
+    assert!(
+        a.modes
+            .windows(2)
+            .all(|w| w[0].confidence >= w[1].confidence),
+        "{}: highest confidence first",
+        a.id
+    );
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn modes_come_with_confidences_that_sum_to_one() -> TestResult {
     let dir = tempfile::tempdir()?;
@@ -42,17 +59,7 @@ async fn modes_come_with_confidences_that_sum_to_one() -> TestResult {
                 a.id,
                 a.modes.len()
             );
-            let sum: f64 = a.modes.iter().map(|m| m.confidence).sum();
-            assert!(
-                (sum - 1.0).abs() < 1e-9,
-                "{}: confidences sum to {sum}",
-                a.id
-            );
-            assert!(
-                a.modes
-                    .windows(2)
-                    .all(|w| w[0].confidence >= w[1].confidence)
-            );
+            assert_confidences(a);
             assert!(a.modes.iter().all(|m| m.path.len() == f.horizon as usize));
         }
         by_codec.push(f.agents);
@@ -126,12 +133,7 @@ async fn the_min_risk_rule_is_served_from_the_config() -> TestResult {
             "{}: other centres than farthest-point",
             a.id
         );
-        let sum: f64 = a.modes.iter().map(|m| m.confidence).sum();
-        assert!(
-            (sum - 1.0).abs() < 1e-9,
-            "{}: confidences sum to {sum}",
-            a.id
-        );
+        assert_confidences(a);
         assert_eq!(
             a.modes.len(),
             6,
