@@ -12,9 +12,9 @@
 //!
 //! greedily: the first is the draw of least mean distance to all (R's second term is then 0),
 //! each next one the draw that lowers R most (or, once none lowers it, raises it least), until K
-//! centres or until every draw coincides with a centre. d is
-//! the Euclidean distance of the features: on the endpoint the FDE, on whole paths the root mean
-//! square over the steps. The cost is O(K·M²) per person, on an M × M distance table.
+//! centres or until every draw coincides with a centre. d is the Euclidean distance of the
+//! features: on the endpoint the FDE, on whole paths the root mean square over the steps. The
+//! cost is O(K·M²) per person, on an M × M distance table.
 
 use super::sq_dist;
 
