@@ -13,8 +13,8 @@
 //!   nearest centre, move each centre to its members' mean) until no draw changes cluster, at most
 //!   [`KMEANS_ITERATIONS`] times.
 //! - [`ClusterRule::MinRisk`]: centres picked greedily among the draws to minimise the expected
-//!   brier-minFDE of the modes were the truth one of the draws (module [`risk`]); it stops
-//!   before K when one more centre would not lower that risk.
+//!   brier-minFDE of the modes were the truth one of the draws (the private module `risk`); once
+//!   no draw lowers that risk, those that raise it least fill K.
 //!
 //! Distances are on the whole path (the mean of the per-step squared distances) or on the
 //! endpoint only ([`ClusterSpace`]). A mode's path is its cluster's mean path or the member
