@@ -144,14 +144,22 @@ podman_down() { # what is not there is fine; DOWN_TIMES: the seconds each step t
   podman network rm -f "$NET" >>"$WORK/down.log" 2>&1 || true
   DOWN_TIMES+=", volumes and network $(secs_since "$t") s"
 }
+# keep_diagnostics: the containers' logs and states, taken while they still exist (before the
+# down check or the teardown).
+keep_diagnostics() {
+  [ -z "${DIAGNOSED:-}" ] || return 0
+  DIAGNOSED=1 KEEP_WORK=1
+  for c in "$ROUTER_CTR" "${SERVER_CTRS[@]}"; do
+    podman logs "$c" >"$WORK/$c.log" 2>&1
+    podman inspect "$c" >"$WORK/$c.inspect.json" 2>&1
+  done
+  podman pod ps >"$WORK/pods.txt" 2>&1
+  podman ps -a >"$WORK/ps.txt" 2>&1
+}
 cleanup() {
   local rc=$?
   set +e
-  if [ "$rc" != 0 ]; then
-    KEEP_WORK=1
-    for c in "$ROUTER_CTR" "${SERVER_CTRS[@]}"; do podman logs "$c" >"$WORK/$c.log" 2>&1; done
-    podman ps -a >"$WORK/ps.txt" 2>&1
-  fi
+  [ "$rc" = 0 ] || keep_diagnostics
   podman_down
   podman image rm "localhost/neurosym-server:$TAG" "localhost/zenohd:$TAG" >/dev/null 2>&1
   if [ -n "${KEEP_WORK:-}" ]; then log "logs kept in $WORK"; else rm -rf "$WORK"; fi
@@ -304,7 +312,21 @@ if [ "$restarted" = 2 ]; then
 fi
 # unblocked_live: removes the rule from the namespace the server is in now (-D fails where the rule
 # is not there: a new namespace, or removed by an earlier call), then checks both replicas.
-unblocked_live() { block -D 2>/dev/null || true; both_live; }
+# CI (stop 39) failed with the restart seen (a new start time) and the infra container changed,
+# the replica never healthy again within 60 s and podman's health status left at `starting`: the
+# same race, after the restart had started the container (the pod's exit policy then stopping the
+# pod with it). Where the replica is found exited, the pod is started again once, as above, and
+# the row says so; keep_diagnostics keeps what a failure looked like.
+repaired=0
+start_pod_if_exited() {
+  [ "$repaired" = 0 ] && [ "$(podman inspect -f '{{.State.Status}}' "$c0")" = exited ] || return 0
+  local code
+  code="$(podman inspect -f '{{.State.ExitCode}}' "$c0")"
+  [ "$code" = 0 ] && podman pod start "${SERVER_PODS[0]}" >>"$WORK/play.log" 2>&1 || return 0
+  repaired=1
+  how="$how, then stopped with its pod (exit code $code) after the restart: pod started again by the script"
+}
+unblocked_live() { start_pod_if_exited; block -D 2>/dev/null || true; both_live; }
 [ "$(infra_pid)" = "$infra_pid0" ] || how="$how (the pod's infra container stopped or restarted with it)"
 t_back=$(ms)
 if [ "$restarted" = 1 ] && wait_for "the restarted replica healthy" 60 unblocked_live &&
@@ -314,10 +336,19 @@ if [ "$restarted" = 1 ] && wait_for "the restarted replica healthy" 60 unblocked
   [ "$n" = 4 ] && v=PASS || v=FAIL
   record liveness "$v" "probe port blocked: $fails failed liveness checks (health seen:$seen; those inside the 10 s start period not counted), $how at a failing streak of $streak after ${restart_s} s; unblocked: healthy and serving the default ${back_s} s later; $n / 4 forecasts after"
 else
-  record liveness FAIL "$how after $fails failed checks (failing streak $streak, health seen:$seen); now $(health_of "$c0")"
+  { # where the replica's network namespace stands against its pod's, and what is in it
+    p0="$(podman inspect -f '{{.State.Pid}}' "$c0")" pi="$(infra_pid)"
+    echo "server pid $p0 netns $(readlink "/proc/$p0/ns/net"); infra pid $pi (was $infra_pid0) netns $(readlink "/proc/$pi/ns/net")"
+    nsenter -t "$p0" -n iptables -S INPUT
+    nsenter -t "$p0" -n ip -brief addr
+    podman healthcheck run "$c0"
+    echo "healthcheck exit $?"
+  } >"$WORK/liveness.txt" 2>&1 || true
+  record liveness FAIL "$how after $fails failed checks (failing streak $streak, health seen:$seen); now $(health_of "$c0"), container $(podman inspect -f '{{.State.Status}}' "$c0" 2>/dev/null || echo gone)"
 fi
 
 # ---- down: podman kube down, timed ----
+[ "$FAILED" = 0 ] || keep_diagnostics
 t_down=$(ms)
 podman_down
 down_s=$(secs_since "$t_down")
