@@ -62,6 +62,11 @@ if a.pred == 12:
            "runs/ood/{scene}_{pred}_l2_nogate_c4_8000_cos_s%d.safetensors")
 seeded(f"shipped recipe sampling with σ = {sigma} (chosen on val)",
        f"runs/noise/{{scene}}_{{pred}}_l2_nogate_c4_8000_s%d-s{sigma}.safetensors")
+if a.pred == 8:
+    # Session 20: default-8 samples with σ = 0.75 (chosen on val over two seeds, docs/results.md
+    # "Second pred-8 seeds"); its leave-one-out files were trained again for these rows.
+    seeded("shipped recipe sampling with σ = 0.75 (default-8 since session 20)",
+           "runs/noise/{scene}_{pred}_l2_nogate_c4_8000_s%d-s0.75.safetensors")
 if a.pred == 12:
     # Session 19: the same copies drawing their noise as a scrambled Sobol set
     # (`tune-noise --draws sobol`, docs/results.md "Scrambled Sobol draws").
