@@ -305,10 +305,14 @@ done
 restart_s=$(secs_since "$t_live")
 how="restarted by podman"
 [ "$restarted" != 0 ] || how="not restarted"
+# start_pod_again CODE: starts the replica's pod again after the race, only where the replica
+# exited cleanly (CODE, its exit code, 0: podman's restart stopped it, it drained).
+start_pod_again() { [ "$1" = 0 ] && podman pod start "${SERVER_PODS[0]}" >>"$WORK/play.log" 2>&1; }
+exit_code() { podman inspect -f '{{.State.ExitCode}}' "$c0"; }
 if [ "$restarted" = 2 ]; then
-  code="$(podman inspect -f '{{.State.ExitCode}}' "$c0")"
+  code="$(exit_code)"
   how="stopped by podman's restart (exit code $code), whose start lost the race with the pod's exit policy (pod $(podman pod inspect -f '{{.State}}' "${SERVER_PODS[0]}")): pod started again by the script"
-  if [ "$code" = 0 ] && podman pod start "${SERVER_PODS[0]}" >>"$WORK/play.log" 2>&1; then restarted=1; fi
+  if start_pod_again "$code"; then restarted=1; fi
 fi
 # unblocked_live: removes the rule from the namespace the server is in now (-D fails where the rule
 # is not there: a new namespace, or removed by an earlier call), then checks both replicas.
@@ -321,8 +325,8 @@ repaired=0
 start_pod_if_exited() {
   [ "$repaired" = 0 ] && [ "$(podman inspect -f '{{.State.Status}}' "$c0")" = exited ] || return 0
   local code
-  code="$(podman inspect -f '{{.State.ExitCode}}' "$c0")"
-  [ "$code" = 0 ] && podman pod start "${SERVER_PODS[0]}" >>"$WORK/play.log" 2>&1 || return 0
+  code="$(exit_code)"
+  start_pod_again "$code" || return 0
   repaired=1
   how="$how, then stopped with its pod (exit code $code) after the restart: pod started again by the script"
 }
